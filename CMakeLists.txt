@@ -1,0 +1,53 @@
+cmake_minimum_required(VERSION 3.25)
+# C is enabled because PCL's VTK config links MPI::MPI_C (see ../shared/REFERENCE.md, build notes).
+project(trnsim VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(TRNSIM_BUILD_TESTS "Build the unit tests" ON)
+option(TRNSIM_BUILD_BENCH "Build the benchmarks" ON)
+option(TRNSIM_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+
+include(cmake/TrnsimTargets.cmake)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(fmt REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(GDAL CONFIG REQUIRED)
+find_package(embree 3 REQUIRED)
+find_package(OpenGL REQUIRED COMPONENTS EGL OpenGL)
+find_package(Python3 COMPONENTS Interpreter)
+
+# Plots use Debian's /usr/bin/python3 (matplotlib, numpy); a pyenv python3 on PATH lacks them.
+if(EXISTS /usr/bin/python3)
+  set(TRNSIM_PLOT_PYTHON /usr/bin/python3 CACHE FILEPATH "Python with matplotlib for plots")
+else()
+  set(TRNSIM_PLOT_PYTHON python3 CACHE FILEPATH "Python with matplotlib for plots")
+endif()
+
+add_subdirectory(core)
+add_subdirectory(env)
+add_subdirectory(render)
+add_subdirectory(sensors)
+add_subdirectory(guidance)
+add_subdirectory(sim)
+add_subdirectory(apps)
+
+if(TRNSIM_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(TRNSIM_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

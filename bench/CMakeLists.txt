@@ -1,0 +1,1 @@
+# benchmarks: each area adds its own

@@ -1,0 +1,21 @@
+# env: Moon body, gravity, terrain, sun. Each area lists its own sources below.
+set(TRNSIM_ENV_BODY_SOURCES
+  moon.cpp
+)
+# --- gravity (gravity.h and friends) ---
+set(TRNSIM_ENV_GRAVITY_SOURCES
+)
+# --- terrain (terrain.h, DEM, procedural, stack, GeoTIFF) ---
+set(TRNSIM_ENV_TERRAIN_SOURCES
+  terrain.cpp
+)
+# --- sun ---
+set(TRNSIM_ENV_SUN_SOURCES
+)
+trnsim_add_library(env
+  ${TRNSIM_ENV_BODY_SOURCES}
+  ${TRNSIM_ENV_GRAVITY_SOURCES}
+  ${TRNSIM_ENV_TERRAIN_SOURCES}
+  ${TRNSIM_ENV_SUN_SOURCES}
+)
+target_link_libraries(trnsim_env PUBLIC trnsim::core PRIVATE GDAL::GDAL)

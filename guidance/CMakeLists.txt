@@ -1,0 +1,1 @@
+# guidance module: sources are added by its issue.

@@ -1,0 +1,1 @@
+# render module: sources are added by its issue.

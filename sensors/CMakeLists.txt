@@ -1,0 +1,1 @@
+# sensors module: sources are added by its issue.

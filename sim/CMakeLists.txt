@@ -1,0 +1,1 @@
+# sim module: sources are added by its issue.

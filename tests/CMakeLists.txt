@@ -1,0 +1,27 @@
+include(GoogleTest)
+
+# Real data lives beside the project (../shared/data); tests that need it skip
+# with a message when it is absent.
+get_filename_component(TRNSIM_SHARED_DATA_DIR ${TRNSIM_SOURCE_ROOT}/../shared/data ABSOLUTE)
+
+add_library(trnsim_test_util STATIC test_util.cpp)
+target_include_directories(trnsim_test_util PUBLIC ${TRNSIM_SOURCE_ROOT})
+target_link_libraries(trnsim_test_util PUBLIC trnsim::core GTest::gtest GTest::gtest_main)
+target_compile_definitions(trnsim_test_util PUBLIC
+  TRNSIM_SHARED_DATA_DIR="${TRNSIM_SHARED_DATA_DIR}"
+  TRNSIM_SOURCE_DIR="${TRNSIM_SOURCE_ROOT}")
+target_compile_definitions(trnsim_test_util PRIVATE TRNSIM_CLI="$<TARGET_FILE:trnsim>")
+trnsim_target_options(trnsim_test_util)
+
+# trnsim_add_test(NAME SOURCES a.cpp ... LIBS trnsim::env ...)
+function(trnsim_add_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(test_${name} ${T_SOURCES})
+  target_link_libraries(test_${name} PRIVATE trnsim_test_util ${T_LIBS})
+  trnsim_target_options(test_${name})
+  add_dependencies(test_${name} trnsim)
+  gtest_discover_tests(test_${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+endfunction()
+
+add_subdirectory(core)
+add_subdirectory(env)

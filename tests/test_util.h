@@ -1,0 +1,52 @@
+#pragma once
+// Helpers shared by the tests.
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Core>
+
+#include <filesystem>
+#include <string>
+
+namespace trnsim::testing {
+
+/// Compares two matrices elementwise to an absolute tolerance.
+template <typename A, typename B>
+[[nodiscard]] ::testing::AssertionResult CompareMatrices(const Eigen::MatrixBase<A>& a,
+                                                         const Eigen::MatrixBase<B>& b,
+                                                         double tolerance) {
+  if (a.rows() != b.rows() || a.cols() != b.cols()) {
+    return ::testing::AssertionFailure() << "size mismatch";
+  }
+  const double err = (a - b).cwiseAbs().maxCoeff();
+  if (err <= tolerance) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "max |a-b| = " << err << " > " << tolerance << "\na =\n"
+                                       << a << "\nb =\n"
+                                       << b;
+}
+
+/// ../shared/data (absolute).
+std::filesystem::path SharedDataDir();
+/// The repository root (absolute).
+std::filesystem::path SourceDir();
+/// A fresh, empty temporary folder for this test (under the system temp dir).
+std::filesystem::path MakeTempDir(const std::string& name);
+
+/// Result of running the trnsim CLI.
+struct CliResult {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr together
+};
+/// Runs `trnsim ARGS` through the shell and captures its output.
+CliResult RunCli(const std::string& args);
+
+}  // namespace trnsim::testing
+
+/// Skips the test when ../shared/data/moon/FILE is absent.
+#define TRNSIM_REQUIRE_SHARED_DATA(file)                                                   \
+  do {                                                                                     \
+    if (!std::filesystem::exists(::trnsim::testing::SharedDataDir() / "moon" / (file))) {  \
+      GTEST_SKIP() << "shared data " << (::trnsim::testing::SharedDataDir() / "moon" / (file)) \
+                   << " is absent; this test needs ../shared/data/moon";              \
+    }                                                                                      \
+  } while (0)
