@@ -23,6 +23,8 @@ int main(int argc, char** argv) {
   trnsim::apps::AddTerrainCommand(app);
   trnsim::apps::AddRunCommand(app);
   trnsim::apps::AddReportCommand(app);
+  trnsim::apps::AddLidarCommand(app);
+  trnsim::apps::AddRenderCommand(app);
 
   try {
     app.parse(argc, argv);

@@ -1,1 +1,16 @@
-# benchmarks: each area adds its own
+# trnsim_add_bench(NAME SOURCES a.cpp ... LIBS trnsim::env ...): executable bench_NAME.
+function(trnsim_add_bench name)
+  cmake_parse_arguments(B "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(bench_${name} ${B_SOURCES})
+  target_include_directories(bench_${name} PRIVATE ${TRNSIM_SOURCE_ROOT})
+  target_link_libraries(bench_${name} PRIVATE benchmark::benchmark ${B_LIBS})
+  get_filename_component(shared_data ${TRNSIM_SOURCE_ROOT}/../shared/data ABSOLUTE)
+  target_compile_definitions(bench_${name} PRIVATE TRNSIM_SHARED_DATA_DIR="${shared_data}"
+                                                   TRNSIM_SOURCE_DIR="${TRNSIM_SOURCE_ROOT}")
+  trnsim_target_options(bench_${name})
+endfunction()
+# --- gravity benchmarks ---
+# --- terrain benchmarks ---
+# --- descent benchmarks ---
+# --- lidar benchmarks ---
+# --- camera benchmarks ---

@@ -25,3 +25,7 @@ endfunction()
 
 add_subdirectory(core)
 add_subdirectory(env)
+add_subdirectory(render)
+add_subdirectory(sensors)
+add_subdirectory(sim)
+add_subdirectory(apps)

@@ -1,0 +1,1 @@
+# tests for sensors/ (added by its issue)
