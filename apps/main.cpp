@@ -15,7 +15,8 @@ int main(int argc, char** argv) {
   CLI::App app{"trnsim: lunar descent and landing simulation with a sensor perception chain"};
   app.require_subcommand(0, 1);
   std::string log_level = "info";
-  app.add_option("--log-level", log_level, "Console log level (trace, debug, info, warn, error, off)")
+  app.add_option("--log-level", log_level,
+                 "Console log level (trace, debug, info, warn, error, off)")
       ->capture_default_str();
   app.parse_complete_callback([&] { trnsim::InitLogging(log_level); });
 

@@ -121,12 +121,12 @@ bool ParseScalar(const YAML::Node& n, T* out) {
 }
 }  // namespace
 
-#define TRNSIM_CONFIG_LOOKUP(key)                      \
-  if (!Has(key)) {                                     \
-    MarkUsed(key);                                     \
-    return;                                            \
-  }                                                    \
-  MarkUsed(key);                                       \
+#define TRNSIM_CONFIG_LOOKUP(key) \
+  if (!Has(key)) {                \
+    MarkUsed(key);                \
+    return;                       \
+  }                               \
+  MarkUsed(key);                  \
   const YAML::Node n = impl_->node[std::string(key)]
 
 void ConfigNode::Read(std::string_view key, double* out) const {

@@ -92,8 +92,8 @@ class ConfigNode {
   void Finish() const;
 
   /// Range check: lo <= value <= hi (open ends when the flags say so).
-  void CheckRange(std::string_view key, double value, double lo, double hi,
-                  bool lo_open = false, bool hi_open = false) const;
+  void CheckRange(std::string_view key, double value, double lo, double hi, bool lo_open = false,
+                  bool hi_open = false) const;
   void CheckPositive(std::string_view key, double value) const {
     CheckRange(key, value, 0.0, 1e300, true, false);
   }

@@ -44,9 +44,9 @@ namespace internal {
 }  // namespace trnsim
 
 /// Internal invariant; always checked (also in Release); aborts with a message.
-#define TRNSIM_DEMAND(condition)                                                          \
-  do {                                                                                    \
-    if (!(condition)) {                                                                   \
-      ::trnsim::internal::DemandFailed(#condition, __FILE__, __LINE__, __func__);          \
-    }                                                                                     \
+#define TRNSIM_DEMAND(condition)                                                  \
+  do {                                                                            \
+    if (!(condition)) {                                                           \
+      ::trnsim::internal::DemandFailed(#condition, __FILE__, __LINE__, __func__); \
+    }                                                                             \
   } while (0)

@@ -27,8 +27,9 @@ void Rebuild() {
 void InitLogging(std::string_view level, const std::filesystem::path& log_file) {
   const auto lvl = spdlog::level::from_str(std::string(level));
   if (lvl == spdlog::level::off && level != "off") {
-    throw ConfigError("", 0, "log-level", "unknown level '" + std::string(level) +
-                                              "' (trace, debug, info, warn, error, off)");
+    throw ConfigError(
+        "", 0, "log-level",
+        "unknown level '" + std::string(level) + "' (trace, debug, info, warn, error, off)");
   }
   g_console_sink = std::make_shared<spdlog::sinks::stderr_color_sink_mt>();
   g_console_sink->set_level(lvl);

@@ -15,7 +15,8 @@ AtomicOutputFile::AtomicOutputFile(std::filesystem::path path)
   std::error_code ec;
   if (path_.has_parent_path()) std::filesystem::create_directories(path_.parent_path(), ec);
   out_.open(partial_, std::ios::binary | std::ios::trunc);
-  if (!out_) throw DataError(partial_, std::string("cannot open for writing: ") + std::strerror(errno));
+  if (!out_)
+    throw DataError(partial_, std::string("cannot open for writing: ") + std::strerror(errno));
 }
 
 AtomicOutputFile::~AtomicOutputFile() {

@@ -12,7 +12,8 @@ struct KinematicState {
   SimTime t;
   Eigen::Vector3d p_MB_M = Eigen::Vector3d::Zero();  ///< position [m]
   Eigen::Vector3d v_MB_M = Eigen::Vector3d::Zero();  ///< velocity relative to M, in M [m/s]
-  Eigen::Matrix3d R_MB = Eigen::Matrix3d::Identity();  ///< attitude (3DOF: from the thrust direction)
+  Eigen::Matrix3d R_MB =
+      Eigen::Matrix3d::Identity();  ///< attitude (3DOF: from the thrust direction)
 };
 
 }  // namespace trnsim

@@ -36,8 +36,7 @@ Geodetic Ellipsoid::CalcGeodetic(const Eigen::Vector3d& p) const {
   double lat = 0.0;
   for (int i = 0; i < 6; ++i) {
     const double sb = std::sin(beta), cb = std::cos(beta);
-    const double new_lat =
-        std::atan2(z + ep2 * b_ * sb * sb * sb, rho - e2_ * a_ * cb * cb * cb);
+    const double new_lat = std::atan2(z + ep2 * b_ * sb * sb * sb, rho - e2_ * a_ * cb * cb * cb);
     const double delta = std::abs(new_lat - lat);
     lat = new_lat;
     beta = std::atan2(b_ * std::sin(lat), a_ * std::cos(lat));

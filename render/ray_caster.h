@@ -17,8 +17,8 @@ struct RayHit {
   double range_m = std::numeric_limits<double>::quiet_NaN();  ///< along the unit direction
   Eigen::Vector3d p_MQ_M = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
   Eigen::Vector3d normal_M = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
-  int layer = -1;                                             ///< terrain layer id, -1 if unknown
-  double albedo = std::numeric_limits<double>::quiet_NaN();   ///< NaN when the source has none
+  int layer = -1;                                            ///< terrain layer id, -1 if unknown
+  double albedo = std::numeric_limits<double>::quiet_NaN();  ///< NaN when the source has none
 };
 
 /// A ray in the Moon-fixed frame M.

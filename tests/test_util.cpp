@@ -1,8 +1,8 @@
 #include "tests/test_util.h"
 
+#include <sys/wait.h>
 #include <array>
 #include <cstdio>
-#include <sys/wait.h>
 
 namespace trnsim::testing {
 

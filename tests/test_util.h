@@ -43,10 +43,10 @@ CliResult RunCli(const std::string& args);
 }  // namespace trnsim::testing
 
 /// Skips the test when ../shared/data/moon/FILE is absent.
-#define TRNSIM_REQUIRE_SHARED_DATA(file)                                                   \
-  do {                                                                                     \
-    if (!std::filesystem::exists(::trnsim::testing::SharedDataDir() / "moon" / (file))) {  \
+#define TRNSIM_REQUIRE_SHARED_DATA(file)                                                       \
+  do {                                                                                         \
+    if (!std::filesystem::exists(::trnsim::testing::SharedDataDir() / "moon" / (file))) {      \
       GTEST_SKIP() << "shared data " << (::trnsim::testing::SharedDataDir() / "moon" / (file)) \
-                   << " is absent; this test needs ../shared/data/moon";              \
-    }                                                                                      \
+                   << " is absent; this test needs ../shared/data/moon";                       \
+    }                                                                                          \
   } while (0)
