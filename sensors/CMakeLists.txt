@@ -1,1 +1,19 @@
-# sensors module: sources are added by its issue.
+# sensors module. Each area lists its own sources below.
+# --- altimeter, velocimeter and their CSV logs (sensors area) ---
+set(TRNSIM_SENSORS_DESCENT_SOURCES
+  altimeter.cpp
+  velocimeter.cpp
+  sensor_log.cpp
+)
+# --- laser altimeter, flash LIDAR (lidar area) ---
+set(TRNSIM_SENSORS_LIDAR_SOURCES
+)
+# --- camera (camera area) ---
+set(TRNSIM_SENSORS_CAMERA_SOURCES
+)
+trnsim_add_library(sensors
+  ${TRNSIM_SENSORS_DESCENT_SOURCES}
+  ${TRNSIM_SENSORS_LIDAR_SOURCES}
+  ${TRNSIM_SENSORS_CAMERA_SOURCES}
+)
+target_link_libraries(trnsim_sensors PUBLIC trnsim::render trnsim::env trnsim::core)
