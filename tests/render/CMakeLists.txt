@@ -1,1 +1,6 @@
-# tests for render/ (added by its issue)
+# tests for render/. Each area adds its own tests below.
+# --- ray-march and terrain map (sensors area) ---
+trnsim_add_test(ray_march SOURCES ray_march_test.cpp LIBS trnsim::render)
+trnsim_add_test(terrain_map SOURCES terrain_map_test.cpp LIBS trnsim::render)
+# --- Embree scene (lidar area) ---
+# --- renderer (camera area) ---

@@ -1,1 +1,7 @@
-# tests for sensors/ (added by its issue)
+# tests for sensors/. Each area adds its own tests below.
+# --- altimeter, velocimeter, sensor logs (sensors area) ---
+trnsim_add_test(altimeter SOURCES altimeter_test.cpp LIBS trnsim::sensors)
+trnsim_add_test(velocimeter SOURCES velocimeter_test.cpp LIBS trnsim::sensors)
+trnsim_add_test(sensor_log SOURCES sensor_log_test.cpp LIBS trnsim::sensors)
+# --- laser altimeter, flash LIDAR (lidar area) ---
+# --- camera (camera area) ---
