@@ -4,6 +4,10 @@ set(TRNSIM_ENV_BODY_SOURCES
 )
 # --- gravity (gravity.h and friends) ---
 set(TRNSIM_ENV_GRAVITY_SOURCES
+  gravity.cpp
+  gravity_builtin.cpp
+  gravity_field.cpp
+  gravity_sh.cpp
 )
 # --- terrain (terrain.h, DEM, procedural, stack, GeoTIFF) ---
 set(TRNSIM_ENV_TERRAIN_SOURCES

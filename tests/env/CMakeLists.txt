@@ -1,4 +1,5 @@
 trnsim_add_test(env_moon SOURCES moon_test.cpp LIBS trnsim::env)
 # --- gravity tests ---
+trnsim_add_test(env_gravity SOURCES gravity_test.cpp LIBS trnsim::env)
 # --- terrain tests ---
 # --- sun tests ---
