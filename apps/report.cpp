@@ -1,0 +1,95 @@
+#include "apps/report.h"
+
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <vector>
+
+#include "apps/report_script.h"  // generated: kReportPlotsScript
+#include "core/errors.h"
+#include "core/log.h"
+#include "core/output.h"
+
+extern char** environ;
+
+namespace trnsim::apps {
+
+namespace {
+
+/// Removes the temporary script on every path out.
+struct TempFile {
+  std::filesystem::path path;
+  ~TempFile() {
+    std::error_code ec;
+    std::filesystem::remove(path, ec);
+  }
+};
+
+/// Runs argv[0] (searched on PATH when it has no slash) and returns its exit
+/// status; throws ReportError when it cannot start.
+int RunProcess(const std::vector<std::string>& args) {
+  std::vector<char*> argv;
+  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  const int rc = posix_spawnp(&pid, argv[0], nullptr, nullptr, argv.data(), environ);
+  if (rc != 0) {
+    throw ReportError("cannot run the plot interpreter '" + args[0] + "' (" + std::strerror(rc) +
+                      "); install python3-matplotlib or set TRNSIM_PLOT_PYTHON");
+  }
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) throw ReportError("waitpid failed for the plot script");
+  }
+  if (!WIFEXITED(status)) throw ReportError("the plot script was killed by a signal");
+  return WEXITSTATUS(status);
+}
+
+}  // namespace
+
+std::string PlotPython() {
+  if (const char* env = std::getenv("TRNSIM_PLOT_PYTHON"); env != nullptr && *env != '\0') {
+    return env;
+  }
+  return TRNSIM_PLOT_PYTHON;
+}
+
+void WriteReport(const std::filesystem::path& run_dir) {
+  if (!std::filesystem::is_directory(run_dir)) {
+    throw DataError(run_dir, "not a directory (expected a trnsim run directory)");
+  }
+  if (!std::filesystem::exists(run_dir / "trajectory.csv")) {
+    throw DataError(run_dir, "no trajectory.csv here (expected a trnsim run directory)");
+  }
+  // The script lives in the binary, so the report works from any folder.
+  static std::atomic<int> counter{0};
+  TempFile script{std::filesystem::temp_directory_path() /
+                  ("trnsim_report_" + std::to_string(::getpid()) + "_" +
+                   std::to_string(counter++) + ".py")};
+  WriteFileAtomically(script.path, kReportPlotsScript);
+
+  const std::string python = PlotPython();
+  spdlog::info("report: plotting {} with {}", run_dir.string(), python);
+  const int code = RunProcess({python, script.path.string(), run_dir.string()});
+  switch (code) {
+    case 0:
+      spdlog::info("report: wrote {}", (run_dir / "plots").string());
+      return;
+    case 2:
+      throw DataError(run_dir, "malformed run directory (see the message above)");
+    case 3:
+    case 127:
+      throw ReportError("the plot interpreter '" + python +
+                        "' lacks numpy/matplotlib; install python3-matplotlib or set "
+                        "TRNSIM_PLOT_PYTHON");
+    default:
+      throw ReportError("the plot script failed with exit code " + std::to_string(code));
+  }
+}
+
+}  // namespace trnsim::apps
