@@ -10,6 +10,7 @@ function(trnsim_add_bench name)
   trnsim_target_options(bench_${name})
 endfunction()
 # --- gravity benchmarks ---
+trnsim_add_bench(gravity SOURCES gravity_bench.cpp LIBS trnsim::env trnsim::core)
 # --- terrain benchmarks ---
 # --- descent benchmarks ---
 # --- lidar benchmarks ---

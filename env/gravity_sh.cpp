@@ -100,32 +100,72 @@ SphericalHarmonicGravity::SphericalHarmonicGravity(const SphericalHarmonicCoeffi
   auto e_factor = [](int n, int m) {
     return m == 0 ? std::sqrt(0.5 * n * (n + 1.0)) : std::sqrt((n - m) * (n + m + 1.0));
   };
-  column_begin_.assign(static_cast<std::size_t>(N) + 2, 0);
+  // Lane 0 holds column 2p, lane 1 column 2p+1, for n = 2p .. N (lane 1 is
+  // zero at n = 2p, and everywhere when 2p+1 > N).
+  auto column_term = [&](int n, int m, double* a, double* b, double* c, double* s, double* ec,
+                         double* es) {
+    *a = *b = *c = *s = *ec = *es = 0.0;
+    if (m > n || m > N) return;
+    if (n > m) {
+      const double nm = (n - m) * 1.0 * (n + m);
+      *a = std::sqrt((2.0 * n - 1.0) * (2.0 * n + 1.0) / nm);
+      *b = n > m + 1 ? std::sqrt((2.0 * n + 1.0) * (n + m - 1.0) * (n - m - 1.0) /
+                                 (nm * (2.0 * n - 3.0)))
+                     : 0.0;
+    }
+    *c = field.Cnm(n, m);
+    *s = field.Snm(n, m);
+    if (m >= 1) {
+      const double e = e_factor(n, m - 1);
+      *ec = e * field.Cnm(n, m - 1);
+      *es = e * field.Snm(n, m - 1);
+    }
+  };
+  const int pairs = N / 2 + 1;
+  pair_begin_.assign(static_cast<std::size_t>(pairs) + 1, 0);
   terms_.clear();
-  terms_.reserve(SphericalHarmonicCoefficients::Index(N + 1, 0));
-  for (int m = 0; m <= N; ++m) {
-    column_begin_[m] = terms_.size();
-    for (int n = m; n <= N; ++n) {
-      Term t{};
-      if (n > m) {
-        const double nm = (n - m) * 1.0 * (n + m);
-        t.a = std::sqrt((2.0 * n - 1.0) * (2.0 * n + 1.0) / nm);
-        t.b = n > m + 1 ? std::sqrt((2.0 * n + 1.0) * (n + m - 1.0) * (n - m - 1.0) /
-                                    (nm * (2.0 * n - 3.0)))
-                        : 0.0;
-      }
-      t.c = field.Cnm(n, m);
-      t.s = field.Snm(n, m);
-      if (m >= 1) {
-        const double e = e_factor(n, m - 1);
-        t.ec = e * field.Cnm(n, m - 1);
-        t.es = e * field.Snm(n, m - 1);
+  for (int p = 0; p < pairs; ++p) {
+    pair_begin_[p] = terms_.size();
+    for (int n = 2 * p; n <= N; ++n) {
+      PairTerm t;
+      for (int lane = 0; lane < 2; ++lane) {
+        column_term(n, 2 * p + lane, &t.a[lane], &t.b[lane], &t.c[lane], &t.s[lane], &t.ec[lane],
+                    &t.es[lane]);
       }
       terms_.push_back(t);
     }
   }
-  column_begin_[N + 1] = terms_.size();
+  pair_begin_[pairs] = terms_.size();
 }
+
+namespace {
+
+// Column sums of a pair of columns (lane 0: order 2p, lane 1: order 2p+1).
+struct PairSums {
+  Eigen::Array2d sc = Eigen::Array2d::Zero();  // Σ q C̄, Σ q S̄         (potential, X, Y)
+  Eigen::Array2d ss = Eigen::Array2d::Zero();
+  Eigen::Array2d rc = Eigen::Array2d::Zero();  // Σ (n+1) q C̄, ...     (radial)
+  Eigen::Array2d rs = Eigen::Array2d::Zero();
+  Eigen::Array2d zc = Eigen::Array2d::Zero();  // Σ q e C̄n,m-1, ...    (t-derivative, order m-1)
+  Eigen::Array2d zs = Eigen::Array2d::Zero();
+};
+
+template <bool kGradient, typename Term>
+EIGEN_STRONG_INLINE void Accumulate(const Term& t, const Eigen::Array2d& q, double n_plus_1,
+                                    PairSums* s) {
+  const Eigen::Array2d qc = q * t.c;
+  const Eigen::Array2d qs = q * t.s;
+  s->sc += qc;
+  s->ss += qs;
+  if constexpr (kGradient) {
+    s->rc += n_plus_1 * qc;
+    s->rs += n_plus_1 * qs;
+    s->zc += q * t.ec;
+    s->zs += q * t.es;
+  }
+}
+
+}  // namespace
 
 template <bool kGradient>
 void SphericalHarmonicGravity::Evaluate(const Eigen::Vector3d& p, int n_max, double* U_out,
@@ -150,14 +190,11 @@ void SphericalHarmonicGravity::Evaluate(const Eigen::Vector3d& p, int n_max, dou
   const double rho = radius_ * inv_r;
   const double t_rho = t * rho;
   const double rho2 = rho * rho;
-  const double inv_scale = 1.0 / scale_;
 
-  // Horner accumulators over m (from n_max down): potential, radial, X, Y, Z parts.
-  double h_u = 0.0, h_r = 0.0, h_x = 0.0, h_y = 0.0, h_z = 0.0;
-
-  // Sectorial seeds q_mm = s ρ^m Q̄mm for all m, and cos mλ / sin mλ, ascending.
+  // Sectorial seeds q_mm = s ρ^m Q̄mm and cos mλ, sin mλ for m = 0 .. n_max
+  // (q_mm = 0 one past the end, for an empty last lane).
   thread_local std::vector<double> scratch;
-  const std::size_t M = static_cast<std::size_t>(n_max) + 1;
+  const std::size_t M = static_cast<std::size_t>(n_max) + 2;
   if (scratch.size() < 3 * M) scratch.resize(3 * M);
   double* q_mm = scratch.data();
   double* cos_m = q_mm + M;
@@ -170,61 +207,66 @@ void SphericalHarmonicGravity::Evaluate(const Eigen::Vector3d& p, int n_max, dou
     cos_m[m] = cos_m[m - 1] * cl - sin_m[m - 1] * sl;
     sin_m[m] = sin_m[m - 1] * cl + cos_m[m - 1] * sl;
   }
+  q_mm[n_max + 1] = 0.0;
 
-  for (int m = n_max; m >= 0; --m) {
-    const Term* term = terms_.data() + column_begin_[m];
-    const int count = n_max - m + 1;
-    double q1 = q_mm[m];  // q_n-1,m
-    double q2 = 0.0;      // q_n-2,m
-    // n = m
-    double sc = q1 * term[0].c;
-    double ss = q1 * term[0].s;
-    double nn = m + 1.0;
-    double rc = 0.0, rs = 0.0, zc = 0.0, zs = 0.0;
-    if constexpr (kGradient) {
-      rc = nn * sc;
-      rs = nn * ss;
-      zc = q1 * term[0].ec;
-      zs = q1 * term[0].es;
-    }
-    for (int k = 1; k < count; ++k) {
-      const Term& tk = term[k];
-      const double q = (tk.a * t_rho) * q1 - (tk.b * rho2) * q2;
-      q2 = q1;
-      q1 = q;
-      const double qc = q * tk.c;
-      const double qs = q * tk.s;
-      sc += qc;
-      ss += qs;
-      if constexpr (kGradient) {
-        nn += 1.0;
-        rc += nn * qc;
-        rs += nn * qs;
-        zc += q * tk.ec;
-        zs += q * tk.es;
-      }
-    }
+  // Horner accumulators over m (descending): potential, radial, X, Y, Z parts.
+  double h_u = 0.0, h_r = 0.0, h_x = 0.0, h_y = 0.0, h_z = 0.0;
+  auto horner = [&](int m, double sc, double ss, double rc, double rs, double zc, double zs) {
     const double c = cos_m[m];
     const double s = sin_m[m];
     h_u = h_u * u + (sc * c + ss * s);
     if constexpr (kGradient) {
       h_r = h_r * u + (rc * c + rs * s);
-      // X, Y parts: Σm u^(m-1) m (S_m,c cos(m-1)λ + S_m,s sin(m-1)λ) etc.; the
-      // column z sums here belong to order m-1 (they use q of column m).
+      // X, Y parts: Σm u^(m-1) m (Sc_m cos(m-1)λ + Ss_m sin(m-1)λ) and
+      // Σm u^(m-1) m (Ss_m cos(m-1)λ - Sc_m sin(m-1)λ); the z sums of column m
+      // belong to order m-1 (coefficients n,m-1 times Q̄nm), so the same power.
       if (m >= 1) {
         const double c1 = cos_m[m - 1];
         const double s1 = sin_m[m - 1];
         h_x = h_x * u + m * (sc * c1 + ss * s1);
         h_y = h_y * u + m * (ss * c1 - sc * s1);
-        // Z part of order m-1 needs u^(m-1): accumulate in the same Horner step.
         h_z = h_z * u + (zc * c1 + zs * s1);
       }
     }
+  };
+
+  // Columns (2p, 2p+1) run side by side in the two lanes of an Eigen::Array2d:
+  // the two recursions are independent, so one SIMD instruction does both and
+  // the latency of each serial chain along n is hidden.
+  for (int pair = n_max / 2; pair >= 0; --pair) {
+    const int m = 2 * pair;
+    const PairTerm* term = terms_.data() + pair_begin_[pair];
+    const int count = n_max - m + 1;  // terms n = m .. n_max
+    PairSums sums;
+    // n = m: lane 0 seed; lane 1 (order m+1) is zero here.
+    Eigen::Array2d q2(q_mm[m], 0.0);
+    double nn = m + 1.0;
+    Accumulate<kGradient>(term[0], q2, nn, &sums);
+    if (count > 1) {
+      // n = m+1: lane 0 first recursion step (b = 0), lane 1 seed.
+      Eigen::Array2d q1((term[1].a[0] * t_rho) * q_mm[m], q_mm[m + 1]);
+      nn += 1.0;
+      Accumulate<kGradient>(term[1], q1, nn, &sums);
+      // n = m+2 ..: both lanes recur (lane 1 has b = 0 at n = m+2).
+      for (int k = 2; k < count; ++k) {
+        const PairTerm& tk = term[k];
+        const Eigen::Array2d q = (tk.a * t_rho) * q1 - (tk.b * rho2) * q2;
+        q2 = q1;
+        q1 = q;
+        nn += 1.0;
+        Accumulate<kGradient>(tk, q, nn, &sums);
+      }
+    }
+    if (m + 1 <= n_max) {
+      horner(m + 1, sums.sc[1], sums.ss[1], sums.rc[1], sums.rs[1], sums.zc[1], sums.zs[1]);
+    }
+    horner(m, sums.sc[0], sums.ss[0], sums.rc[0], sums.rs[0], sums.zc[0], sums.zs[0]);
   }
+
   // Unscale once at the end: a column sum alone may exceed the double range
   // near the poles at degree > ~1500 (it is multiplied by a tiny u^m), while
   // the scaled Horner sums stay in range.
-  const double gm_r = gm_ * inv_r * inv_scale;
+  const double gm_r = gm_ * inv_r / scale_;
   *U_out = gm_r * h_u;
   if constexpr (kGradient) {
     const Eigen::Vector3d e(x * inv_r, y * inv_r, t);
