@@ -13,5 +13,7 @@ endfunction()
 trnsim_add_bench(gravity SOURCES gravity_bench.cpp LIBS trnsim::env trnsim::core)
 # --- terrain benchmarks ---
 # --- descent benchmarks ---
+# --- sensors benchmarks ---
+trnsim_add_bench(sensors SOURCES sensors_bench.cpp LIBS trnsim::sensors)
 # --- lidar benchmarks ---
 # --- camera benchmarks ---

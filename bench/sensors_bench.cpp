@@ -1,0 +1,83 @@
+// Cost of the altimeter and velocimeter samples over the terrain ray-march
+// (render/ray_march.h). The terrain is analytic (a sum of sines, 100 m
+// amplitude, resolution 5 m), so the figure is the marcher's own cost plus the
+// geodetic conversions, not a DEM lookup.
+
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <cstdint>
+#include <string>
+
+#include "core/frames.h"
+#include "env/moon.h"
+#include "render/ray_march.h"
+#include "sensors/altimeter.h"
+#include "sensors/velocimeter.h"
+
+namespace trnsim {
+namespace {
+
+class SineTerrain : public TerrainSource {
+ public:
+  double CalcHeight(double lat, double lon) const override {
+    ++evaluations;
+    const double a = Ellipsoid::Moon().a();
+    const double e = a * lon * std::cos(lat), n = a * lat;
+    return 60.0 * std::sin(e / 900.0) * std::cos(n / 1300.0) + 40.0 * std::sin((e + n) / 350.0);
+  }
+  bool Covers(double, double) const override { return true; }
+  GeoBox bounds() const override { return {}; }
+  double resolution_m() const override { return 5.0; }
+  std::string description() const override { return "sines"; }
+  mutable int64_t evaluations = 0;  // height look-ups (bench statistic only)
+};
+
+KinematicState StateAt(double alt_m, double tilt_rad) {
+  const Ellipsoid& e = Ellipsoid::Moon();
+  KinematicState s;
+  const double lat = 0.01, lon = 0.02;
+  s.p_MB_M = e.CalcCartesian({lat, lon, alt_m});
+  const Eigen::Matrix3d R_ML = e.CalcRotationEnu(lat, lon);
+  s.v_MB_M = R_ML * Eigen::Vector3d(150.0, 0.0, -20.0);
+  s.R_MB = R_ML * RotY(tilt_rad);  // body axes = ENU, tilted about North
+  return s;
+}
+
+void BM_AltimeterNadir(benchmark::State& state) {
+  const SineTerrain terrain;
+  const TerrainRayMarcher marcher(terrain);
+  Altimeter alt(AltimeterConfig{}, RngStreams(1, 0).Stream("altimeter"));
+  const KinematicState s = StateAt(static_cast<double>(state.range(0)), 0.0);
+  for (auto _ : state) benchmark::DoNotOptimize(alt.CalcSample(s, marcher, terrain));
+  state.counters["height_evals"] = benchmark::Counter(
+      static_cast<double>(terrain.evaluations), benchmark::Counter::kAvgIterations);
+}
+BENCHMARK(BM_AltimeterNadir)->Arg(100)->Arg(2000)->Arg(19000)->Arg(100000);
+
+void BM_AltimeterSlant30(benchmark::State& state) {
+  const SineTerrain terrain;
+  const TerrainRayMarcher marcher(terrain);
+  AltimeterConfig c;
+  c.pointing = "body";
+  Altimeter alt(c, RngStreams(1, 0).Stream("altimeter"));
+  const KinematicState s = StateAt(static_cast<double>(state.range(0)), 30.0 * kDegToRad);
+  for (auto _ : state) benchmark::DoNotOptimize(alt.CalcSample(s, marcher, terrain));
+  state.counters["height_evals"] = benchmark::Counter(
+      static_cast<double>(terrain.evaluations), benchmark::Counter::kAvgIterations);
+}
+BENCHMARK(BM_AltimeterSlant30)->Arg(100)->Arg(2000)->Arg(19000);
+
+void BM_Velocimeter(benchmark::State& state) {
+  const SineTerrain terrain;
+  const TerrainRayMarcher marcher(terrain);
+  Velocimeter vel(VelocimeterConfig{}, RngStreams(1, 0).Stream("velocimeter"));
+  const KinematicState s = StateAt(1500.0, 0.0);
+  for (auto _ : state) benchmark::DoNotOptimize(vel.CalcSample(s, marcher, terrain));
+}
+BENCHMARK(BM_Velocimeter);
+
+}  // namespace
+}  // namespace trnsim
+
+BENCHMARK_MAIN();
