@@ -15,6 +15,7 @@ set(TRNSIM_ENV_TERRAIN_SOURCES
 )
 # --- sun ---
 set(TRNSIM_ENV_SUN_SOURCES
+  sun.cpp
 )
 trnsim_add_library(env
   ${TRNSIM_ENV_BODY_SOURCES}

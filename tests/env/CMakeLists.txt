@@ -3,3 +3,4 @@ trnsim_add_test(env_moon SOURCES moon_test.cpp LIBS trnsim::env)
 trnsim_add_test(env_gravity SOURCES gravity_test.cpp LIBS trnsim::env)
 # --- terrain tests ---
 # --- sun tests ---
+trnsim_add_test(env_sun SOURCES sun_test.cpp LIBS trnsim::env)
