@@ -10,6 +10,8 @@
 
 namespace trnsim {
 
+class GeoRaster;  // env/geo_raster.h
+
 /// A latitude/longitude box [rad]; lon_min may exceed lon_max across the wrap.
 struct GeoBox {
   double lat_min_rad = -kPi / 2;
@@ -42,6 +44,24 @@ class TerrainSource {
   /// Height of a point above the terrain: its geodetic altitude minus the
   /// terrain height at its (lat, lon) (REFERENCE.md's definition).
   double CalcHeightAboveTerrain(const Eigen::Vector3d& p_MQ_M) const;
+
+  /// The raster behind this source when its values already are heights above
+  /// the simulation's ellipsoid on geodetic lat/lon posts (zero-copy access for
+  /// mesh builders); nullptr otherwise (then sample with SampleTerrain() of
+  /// env/geo_raster.h).
+  virtual const GeoRaster* ellipsoidal_raster() const { return nullptr; }
+};
+
+/// The bare reference ellipsoid: height 0 everywhere, normal (0, 0, 1).
+class EllipsoidTerrain final : public TerrainSource {
+ public:
+  EllipsoidTerrain() = default;
+  double CalcHeight(double, double) const override { return 0.0; }
+  Eigen::Vector3d CalcNormalEnu(double, double) const override { return Eigen::Vector3d::UnitZ(); }
+  bool Covers(double, double) const override { return true; }
+  GeoBox bounds() const override { return GeoBox{}; }
+  double resolution_m() const override { return 1.0e4; }
+  std::string description() const override { return "ellipsoid (h = 0)"; }
 };
 
 }  // namespace trnsim
