@@ -12,6 +12,10 @@ set(TRNSIM_ENV_GRAVITY_SOURCES
 # --- terrain (terrain.h, DEM, procedural, stack, GeoTIFF) ---
 set(TRNSIM_ENV_TERRAIN_SOURCES
   terrain.cpp
+  geo_raster.cpp
+  dem.cpp
+  procedural.cpp
+  terrain_stack.cpp
 )
 # --- sun ---
 set(TRNSIM_ENV_SUN_SOURCES

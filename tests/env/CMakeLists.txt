@@ -2,5 +2,6 @@ trnsim_add_test(env_moon SOURCES moon_test.cpp LIBS trnsim::env)
 # --- gravity tests ---
 trnsim_add_test(env_gravity SOURCES gravity_test.cpp LIBS trnsim::env)
 # --- terrain tests ---
+trnsim_add_test(env_terrain_raster SOURCES terrain_raster_test.cpp LIBS trnsim::env)
 # --- sun tests ---
 trnsim_add_test(env_sun SOURCES sun_test.cpp LIBS trnsim::env)
