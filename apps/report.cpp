@@ -68,9 +68,9 @@ void WriteReport(const std::filesystem::path& run_dir) {
   }
   // The script lives in the binary, so the report works from any folder.
   static std::atomic<int> counter{0};
-  TempFile script{std::filesystem::temp_directory_path() /
-                  ("trnsim_report_" + std::to_string(::getpid()) + "_" +
-                   std::to_string(counter++) + ".py")};
+  TempFile script{
+      std::filesystem::temp_directory_path() /
+      ("trnsim_report_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".py")};
   WriteFileAtomically(script.path, kReportPlotsScript);
 
   const std::string python = PlotPython();

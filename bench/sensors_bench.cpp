@@ -50,8 +50,8 @@ void BM_AltimeterNadir(benchmark::State& state) {
   Altimeter alt(AltimeterConfig{}, RngStreams(1, 0).Stream("altimeter"));
   const KinematicState s = StateAt(static_cast<double>(state.range(0)), 0.0);
   for (auto _ : state) benchmark::DoNotOptimize(alt.CalcSample(s, marcher, terrain));
-  state.counters["height_evals"] = benchmark::Counter(
-      static_cast<double>(terrain.evaluations), benchmark::Counter::kAvgIterations);
+  state.counters["height_evals"] = benchmark::Counter(static_cast<double>(terrain.evaluations),
+                                                      benchmark::Counter::kAvgIterations);
 }
 BENCHMARK(BM_AltimeterNadir)->Arg(100)->Arg(2000)->Arg(19000)->Arg(100000);
 
@@ -63,8 +63,8 @@ void BM_AltimeterSlant30(benchmark::State& state) {
   Altimeter alt(c, RngStreams(1, 0).Stream("altimeter"));
   const KinematicState s = StateAt(static_cast<double>(state.range(0)), 30.0 * kDegToRad);
   for (auto _ : state) benchmark::DoNotOptimize(alt.CalcSample(s, marcher, terrain));
-  state.counters["height_evals"] = benchmark::Counter(
-      static_cast<double>(terrain.evaluations), benchmark::Counter::kAvgIterations);
+  state.counters["height_evals"] = benchmark::Counter(static_cast<double>(terrain.evaluations),
+                                                      benchmark::Counter::kAvgIterations);
 }
 BENCHMARK(BM_AltimeterSlant30)->Arg(100)->Arg(2000)->Arg(19000);
 

@@ -37,7 +37,7 @@ struct AltimeterConfig {  // REFERENCE.md Table 4 / eq. (1)
   double scale_factor_sigma = 0.001;
   double noise_fraction_sigma = 0.00025;  ///< p_noise: 1-sigma fraction of range
   double noise_floor_sigma_m = 0.05;      ///< h_noise
-  std::string pointing = "nadir";         ///< "nadir" (local vertical) or "body" (boresight_B via R_MB)
+  std::string pointing = "nadir";  ///< "nadir" (local vertical) or "body" (boresight_B via R_MB)
   Eigen::Vector3d boresight_B = Eigen::Vector3d(0, 0, -1);
 };
 
@@ -49,9 +49,10 @@ AltimeterConfig LoadAltimeterConfig(const ConfigNode& node);
 struct AltimeterSample {
   SimTime t;
   bool valid = false;
-  double truth_range_m = std::numeric_limits<double>::quiet_NaN();     ///< slant range along the beam
+  double truth_range_m = std::numeric_limits<double>::quiet_NaN();  ///< slant range along the beam
   double measured_range_m = std::numeric_limits<double>::quiet_NaN();  ///< NaN when invalid
-  double truth_height_m = std::numeric_limits<double>::quiet_NaN();    ///< height above terrain (REFERENCE)
+  double truth_height_m =
+      std::numeric_limits<double>::quiet_NaN();  ///< height above terrain (REFERENCE)
 };
 
 class Altimeter {

@@ -12,8 +12,8 @@ AltimeterLog::~AltimeterLog() = default;
 
 void AltimeterLog::Append(const AltimeterSample& s) {
   file_->stream() << FormatDouble(s.t.seconds()) << ',' << (s.valid ? 1 : 0) << ','
-                  << FormatDouble(s.truth_range_m) << ',' << FormatDouble(s.measured_range_m)
-                  << ',' << FormatDouble(s.truth_height_m) << '\n';
+                  << FormatDouble(s.truth_range_m) << ',' << FormatDouble(s.measured_range_m) << ','
+                  << FormatDouble(s.truth_height_m) << '\n';
   ++rows_;
 }
 

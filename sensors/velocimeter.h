@@ -40,7 +40,8 @@ VelocimeterConfig LoadVelocimeterConfig(const ConfigNode& node);
 struct VelocimeterSample {
   SimTime t;
   bool valid = false;
-  Eigen::Vector3d truth_enu_mps = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  Eigen::Vector3d truth_enu_mps =
+      Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
   Eigen::Vector3d measured_enu_mps =
       Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
 };

@@ -28,7 +28,8 @@ void WriteSyntheticRun(const fs::path& dir) {
   std::string vel =
       "t_s,valid,truth_e_mps,truth_n_mps,truth_u_mps,measured_e_mps,measured_n_mps,"
       "measured_u_mps\n";
-  const char* phases[] = {"coast", "braking", "braking", "approach", "vertical_descent", "touchdown"};
+  const char* phases[] = {"coast",    "braking",          "braking",
+                          "approach", "vertical_descent", "touchdown"};
   for (int i = 0; i < 6; ++i) {
     const double t = 100.0 * i, h = 20000.0 * (5 - i) / 5.0;
     traj += fmt::format("{},{},1738540,0,{},0,1600,0,{},{},{},0,0,{},{},{},{},200000,0.8\n", t,

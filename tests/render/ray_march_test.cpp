@@ -60,8 +60,8 @@ TEST(TerrainRayMarcher, FlatEllipsoidSlantRaysMatchAnalyticIntersection) {
                                                kRangeTol_m));
           // The normal of flat terrain is the ellipsoid normal.
           const Geodetic g = e.CalcGeodetic(hit.p_MQ_M);
-          EXPECT_TRUE(testing::CompareMatrices(hit.normal_M, e.CalcNormal(g.lat_rad, g.lon_rad),
-                                               1e-9));
+          EXPECT_TRUE(
+              testing::CompareMatrices(hit.normal_M, e.CalcNormal(g.lat_rad, g.lon_rad), 1e-9));
           ++n;
         }
       }

@@ -38,7 +38,7 @@ TEST(TerrainMap, WritesNorthMajorEastMinorGrid) {
   ASSERT_EQ(rows.size(), 9u);
   EXPECT_DOUBLE_EQ(rows[0][0], -400.0);
   EXPECT_DOUBLE_EQ(rows[0][1], -400.0);
-  EXPECT_DOUBLE_EQ(rows[1][0], 0.0);    // east varies fastest
+  EXPECT_DOUBLE_EQ(rows[1][0], 0.0);  // east varies fastest
   EXPECT_DOUBLE_EQ(rows[1][1], -400.0);
   EXPECT_DOUBLE_EQ(rows[3][1], 0.0);
   EXPECT_NEAR(rows[4][2], -100.0, 1e-6);  // the centre is the crater's floor

@@ -94,7 +94,7 @@ TEST(Altimeter, ValidityWindow) {
   m = sample(19999.0, 1600.0);
   EXPECT_TRUE(m.valid);
   EXPECT_NEAR(m.measured_range_m, 19999.0, 5.0 * 19999.0 * 0.0015 + 3.0);
-  EXPECT_FALSE(sample(0.5, 1.0).valid);      // below min range
+  EXPECT_FALSE(sample(0.5, 1.0).valid);  // below min range
   EXPECT_TRUE(sample(1.5, 1.0).valid);
   EXPECT_FALSE(sample(5000.0, 1800.0).valid);  // faster than 1750 m/s
 }

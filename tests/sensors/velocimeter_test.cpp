@@ -91,8 +91,8 @@ TEST(Velocimeter, ValidityWindowUsesHeightAboveTerrain) {
   m = sample(2900.0, v);  // 1.9 km above the terrain
   EXPECT_TRUE(m.valid);
   EXPECT_TRUE(testing::CompareMatrices(m.measured_enu_mps, v, 0.1 * 5 + 0.03 * 5 + 0.05));
-  EXPECT_FALSE(sample(1500.0, Eigen::Vector3d::Zero()).valid);            // speed 0
-  EXPECT_FALSE(sample(1500.0, Eigen::Vector3d(0, 201.0, 0)).valid);       // above 200 m/s
+  EXPECT_FALSE(sample(1500.0, Eigen::Vector3d::Zero()).valid);       // speed 0
+  EXPECT_FALSE(sample(1500.0, Eigen::Vector3d(0, 201.0, 0)).valid);  // above 200 m/s
   EXPECT_TRUE(sample(1500.0, Eigen::Vector3d(0, 199.0, 0)).valid);
 }
 
