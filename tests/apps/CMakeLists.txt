@@ -1,3 +1,5 @@
 # tests for apps/. Each area adds its own tests below.
 # --- report (sensors area) ---
 trnsim_add_test(report SOURCES report_test.cpp)
+# --- gravity (gravity area) ---
+trnsim_add_test(gravity_cli SOURCES gravity_cli_test.cpp LIBS trnsim::env nlohmann_json::nlohmann_json)
