@@ -10,9 +10,18 @@ set(TRNSIM_RENDER_EMBREE_SOURCES
 # --- EGL/OpenGL renderer and photometry (camera area) ---
 set(TRNSIM_RENDER_GL_SOURCES
 )
+  photometry.cpp
+  scene_renderer.cpp
+  terrain_mesh.cpp
+  gl_renderer.cpp
+  raycast_renderer.cpp
+  image_io.cpp
 trnsim_add_library(render
   ${TRNSIM_RENDER_RAYMARCH_SOURCES}
   ${TRNSIM_RENDER_EMBREE_SOURCES}
   ${TRNSIM_RENDER_GL_SOURCES}
 )
 target_link_libraries(trnsim_render PUBLIC trnsim::env trnsim::core)
+# --- EGL/OpenGL renderer and photometry (camera area): EGL, GL and GDAL stay private ---
+target_link_libraries(trnsim_render PRIVATE OpenGL::EGL OpenGL::OpenGL GDAL::GDAL fmt::fmt)
+target_compile_definitions(trnsim_render PUBLIC TRNSIM_HAS_EGL=1)
