@@ -1,0 +1,246 @@
+// Tests of the Embree scene (render/embree_scene.h) against closed forms.
+
+#include "render/embree_scene.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "core/errors.h"
+#include "core/rng.h"
+#include "render/ray_march.h"
+#include "tests/render/lidar_terrain_doubles.h"
+#include "tests/test_util.h"
+
+namespace trnsim {
+namespace {
+
+using testing::HoleyTerrain;
+using testing::PlaneTerrainM;
+using testing::SphereTerrainM;
+
+constexpr double kRangeTol_m = 1e-3;  // the requirement: exact to < 1 mm
+constexpr double kRefinedTol_m = 1e-5;
+constexpr double kDeg = kPi / 180.0;
+
+GeoBox BoxAround(double lat, double lon, double half_rad) {
+  return {lat - half_rad, lat + half_rad, lon - half_rad, lon + half_rad, false};
+}
+
+// A smooth crater of known profile: h = -depth exp(-r^2 / (2 sigma^2)), r in the
+// site's local tangent metric.
+class GaussianCrater : public TerrainSource {
+ public:
+  GaussianCrater(double lat0, double lon0, double depth_m, double sigma_m)
+      : lat0_(lat0), lon0_(lon0), depth_m_(depth_m), sigma_m_(sigma_m) {}
+  double CalcHeight(double lat, double lon) const override {
+    const double a = Ellipsoid::Moon().a();
+    const double x = (lon - lon0_) * a * std::cos(lat0_), y = (lat - lat0_) * a;
+    return -depth_m_ * std::exp(-(x * x + y * y) / (2 * sigma_m_ * sigma_m_));
+  }
+  bool Covers(double, double) const override { return true; }
+  GeoBox bounds() const override { return BoxAround(lat0_, lon0_, 0.0005); }
+  double resolution_m() const override { return 20.0; }
+  std::string description() const override { return "gaussian crater"; }
+
+ private:
+  double lat0_, lon0_, depth_m_, sigma_m_;
+};
+
+Eigen::Vector3d RandomDownDir(const LandingFrame& L, Rng* rng, double max_off_nadir_rad) {
+  const double off = max_off_nadir_rad * std::sqrt(rng->Uniform());
+  const double az = 2 * kPi * rng->Uniform();
+  const Eigen::Vector3d d_L(std::sin(off) * std::cos(az), std::sin(off) * std::sin(az),
+                            -std::cos(off));
+  return L.R_ML() * d_L;
+}
+
+TEST(EmbreeScene, PlaneRangesAreExactToSubMillimetre) {
+  const LandingFrame L(10 * kDeg, 20 * kDeg);
+  // A plane tilted 10 deg, 30 m above the site.
+  const Eigen::Vector3d n_L(std::sin(10 * kDeg), 0.0, std::cos(10 * kDeg));
+  const PlaneTerrainM plane(L.R_ML() * n_L, L.ToM({0, 0, 30}),
+                            BoxAround(L.lat_rad(), L.lon_rad(), 0.002), 50.0);
+  for (SurfaceModel model : {SurfaceModel::kBilinear, SurfaceModel::kTriangles}) {
+    EmbreeSceneConfig cfg;
+    cfg.surface = model;
+    const EmbreeScene scene(plane, PlanSceneLayers(plane, L, {{2000.0, 4.0}}), cfg);
+    Rng rng(7);
+    double max_err = 0.0;
+    int hits = 0;
+    for (int i = 0; i < 400; ++i) {
+      Ray ray;
+      const double alt = 35.0 + 5000.0 * rng.Uniform();
+      ray.origin_M = L.ToM({rng.Uniform(-500, 500), rng.Uniform(-500, 500), alt});
+      ray.dir_M = RandomDownDir(L, &rng, 30 * kDeg);
+      const double expect = plane.Range(ray.origin_M, ray.dir_M);
+      const RayHit hit = scene.CastRay(ray);
+      ASSERT_TRUE(hit.hit) << i;
+      ++hits;
+      max_err = std::max(max_err, std::abs(hit.range_m - expect));
+      EXPECT_NEAR((hit.p_MQ_M - (ray.origin_M + expect * ray.dir_M)).norm(), 0.0, kRangeTol_m);
+      EXPECT_GT(hit.normal_M.dot(L.R_ML() * n_L), 0.99999);
+    }
+    EXPECT_EQ(hits, 400);
+    EXPECT_LT(max_err, kRangeTol_m) << SurfaceModelToString(model);
+    // The double refinement, not Embree's float range (~1e-4 m off at 5 km), decides.
+    EXPECT_LT(max_err, kRefinedTol_m) << SurfaceModelToString(model);
+  }
+}
+
+TEST(EmbreeScene, SphereFromHundredKilometresAndTenMetresHitsTheRightLayer) {
+  const LandingFrame L(-20 * kDeg, 45 * kDeg);
+  const double radius = MoonConstants::kLolaSphereRadius_m;
+  const SphereTerrainM sphere(radius, BoxAround(L.lat_rad(), L.lon_rad(), 1.5 * kDeg), 1000.0);
+  const std::vector<SceneLayer> layers = PlanSceneLayers(sphere, L, {{1000.0, 5.0}});
+  ASSERT_EQ(layers.size(), 2u);
+  const EmbreeScene scene(sphere, layers);
+  EXPECT_EQ(scene.stats().layers, 2);
+  EXPECT_GT(scene.stats().embree_bytes, 0);
+  EXPECT_GT(scene.stats().build_time_s, 0.0);
+  auto check = [&](const Eigen::Vector3d& p_LO_L, const Eigen::Vector3d& d_L, int layer) {
+    Ray ray;
+    ray.origin_M = L.ToM(p_LO_L);
+    ray.dir_M = (L.R_ML() * d_L).normalized();
+    const RayHit hit = scene.CastRay(ray);
+    ASSERT_TRUE(hit.hit);
+    EXPECT_NEAR(hit.range_m, sphere.Range(ray.origin_M, ray.dir_M), kRangeTol_m)
+        << p_LO_L.transpose();
+    EXPECT_EQ(hit.layer, layer);
+    EXPECT_NEAR(hit.p_MQ_M.norm(), radius, kRangeTol_m);
+  };
+  // 100 km up, 25 km from the site: the coarse layer.
+  check({25000, -10000, 100000}, {0.05, 0.02, -1}, 0);
+  // 100 km up above the site: the fine layer.
+  check({0, 0, 100000}, {0.001, -0.002, -1}, 1);
+  // 10 m above the surface near the site, slanted: the fine layer.
+  const double h_site = sphere.CalcHeight(L.lat_rad(), L.lon_rad());
+  check({100, 50, h_site + 10}, {0.3, 0.1, -1}, 1);
+  check({-300, 250, h_site + 12}, {-0.5, 0.0, -1}, 1);
+  // A packet of rays over both layers agrees with the closed form too.
+  std::vector<Ray> rays;
+  Rng rng(3);
+  for (int i = 0; i < 300; ++i) {
+    Ray r;
+    // Landing within 38 km of the site: inside the coarse layer (+-1.5 deg).
+    r.origin_M = L.ToM({rng.Uniform(-20000, 20000), rng.Uniform(-20000, 20000),
+                        rng.Uniform(10, 100000)});
+    r.dir_M = RandomDownDir(L, &rng, 10 * kDeg);
+    rays.push_back(r);
+  }
+  std::vector<RayHit> hits;
+  scene.CastRays(rays, &hits);
+  for (size_t i = 0; i < rays.size(); ++i) {
+    const double expect = sphere.Range(rays[i].origin_M, rays[i].dir_M);
+    ASSERT_TRUE(hits[i].hit) << i;
+    EXPECT_NEAR(hits[i].range_m, expect, kRangeTol_m) << i;
+  }
+}
+
+TEST(EmbreeScene, GaussianCraterMatchesItsProfileAndTheRayMarch) {
+  const LandingFrame L(5 * kDeg, -30 * kDeg);
+  const double depth = 20.0, sigma = 100.0;
+  const GaussianCrater crater(L.lat_rad(), L.lon_rad(), depth, sigma);
+  const EmbreeScene scene(crater, PlanSceneLayers(crater, L, {{600.0, 1.0}}));
+  const Ellipsoid& e = Ellipsoid::Moon();
+  // Along the ellipsoid normal at (lat, lon) the range is alt - h(lat, lon).
+  double max_err = 0.0;
+  for (int i = -20; i <= 20; ++i) {
+    const double x = 15.0 * i + 0.37;
+    const Geodetic g = L.GeodeticOfL({x, 0.3 * x, 0.0});
+    const double alt = 250.0;
+    Ray ray;
+    ray.origin_M = e.CalcCartesian({g.lat_rad, g.lon_rad, alt});
+    ray.dir_M = -e.CalcNormal(g.lat_rad, g.lon_rad);
+    const RayHit hit = scene.CastRay(ray);
+    ASSERT_TRUE(hit.hit);
+    const double expect = alt - crater.CalcHeight(g.lat_rad, g.lon_rad);
+    max_err = std::max(max_err, std::abs(hit.range_m - expect));
+  }
+  EXPECT_LT(max_err, kRangeTol_m);
+  // The floor is `depth` below the surroundings.
+  {
+    Ray ray;
+    ray.origin_M = L.ToM({0, 0, 100});
+    ray.dir_M = -L.R_ML().col(2);
+    EXPECT_NEAR(scene.CastRay(ray).range_m, 100 + depth, kRangeTol_m);
+  }
+  // Slant rays: Embree and the ray-march (on the analytic surface) agree.
+  const TerrainRayMarcher march(crater);
+  Rng rng(11);
+  for (int i = 0; i < 50; ++i) {
+    Ray ray;
+    ray.origin_M = L.ToM({rng.Uniform(-150, 150), rng.Uniform(-150, 150), 300});
+    ray.dir_M = RandomDownDir(L, &rng, 35 * kDeg);
+    const RayHit a = scene.CastRay(ray), b = march.CastRay(ray);
+    ASSERT_TRUE(a.hit && b.hit);
+    EXPECT_NEAR(a.range_m, b.range_m, 1e-2);
+  }
+}
+
+TEST(EmbreeScene, HolesAndMissesAreValues) {
+  const LandingFrame L(0.0, 0.0);
+  const PlaneTerrainM plane(L.R_ML().col(2), L.ToM({0, 0, 0}), BoxAround(0, 0, 0.001), 5.0);
+  const double hole_rad = 100.0 / Ellipsoid::Moon().a();
+  const HoleyTerrain holey(plane, 0.0, 0.0, hole_rad);
+  const EmbreeScene scene(holey, PlanSceneLayers(holey, L, {}));
+  EXPECT_GT(scene.stats().hole_cells, 0);
+  Ray ray;
+  ray.origin_M = L.ToM({0, 0, 500});
+  ray.dir_M = -L.R_ML().col(2);
+  EXPECT_FALSE(scene.CastRay(ray).hit);  // through the hole: nothing behind
+  ray.origin_M = L.ToM({400, 0, 500});
+  RayHit hit = scene.CastRay(ray);
+  ASSERT_TRUE(hit.hit);
+  EXPECT_NEAR(hit.range_m, 500.0, kRangeTol_m);
+  ray.max_range_m = 499.0;  // too short
+  EXPECT_FALSE(scene.CastRay(ray).hit);
+  ray.max_range_m = std::numeric_limits<double>::infinity();
+  ray.dir_M = L.R_ML().col(2);  // up
+  hit = scene.CastRay(ray);
+  EXPECT_FALSE(hit.hit);
+  EXPECT_TRUE(std::isnan(hit.range_m));
+  ray.dir_M = Eigen::Vector3d::Zero();
+  EXPECT_FALSE(scene.CastRay(ray).hit);
+  ray.origin_M = L.ToM({50000, 0, 500});  // outside the coverage
+  ray.dir_M = -L.R_ML().col(2);
+  EXPECT_FALSE(scene.CastRay(ray).hit);
+}
+
+TEST(EmbreeScene, PacketsAndThreadsAgreeWithSingleRays) {
+  const LandingFrame L(30 * kDeg, 100 * kDeg);
+  const GaussianCrater crater(L.lat_rad(), L.lon_rad(), 10.0, 50.0);
+  const EmbreeScene scene(crater, PlanSceneLayers(crater, L, {{400.0, 2.0}}));
+  std::vector<Ray> rays;
+  Rng rng(5);
+  for (int i = 0; i < 5000; ++i) {
+    Ray r;
+    r.origin_M = L.ToM({rng.Uniform(-100, 100), rng.Uniform(-100, 100), 200});
+    r.dir_M = RandomDownDir(L, &rng, 25 * kDeg);
+    rays.push_back(r);
+  }
+  std::vector<RayHit> one, two;
+  scene.CastRays(rays, &one, 1);
+  scene.CastRays(rays, &two, 2);
+  for (size_t i = 0; i < rays.size(); ++i) {
+    ASSERT_TRUE(one[i].hit);
+    EXPECT_EQ(one[i].range_m, two[i].range_m);  // bitwise: same path
+    EXPECT_NEAR(one[i].range_m, scene.CastRay(rays[i]).range_m, 1e-6);
+  }
+}
+
+TEST(EmbreeScene, BadLayersAreConfigErrors) {
+  const LandingFrame L(0.0, 0.0);
+  const PlaneTerrainM plane(L.R_ML().col(2), L.ToM({0, 0, 0}), BoxAround(0, 0, 0.001), 50.0);
+  EXPECT_THROW(EmbreeScene(plane, {}), ConfigError);
+  EmbreeSceneConfig cfg;
+  cfg.max_posts = 100;
+  EXPECT_THROW(EmbreeScene(plane, PlanSceneLayers(plane, L, {}), cfg), ConfigError);
+  EXPECT_EQ(StringToSurfaceModel(SurfaceModelToString(SurfaceModel::kTriangles)),
+            SurfaceModel::kTriangles);
+  EXPECT_THROW(StringToSurfaceModel("quads"), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace trnsim
