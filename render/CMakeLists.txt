@@ -6,6 +6,7 @@ set(TRNSIM_RENDER_RAYMARCH_SOURCES
 )
 # --- Embree scene (lidar area) ---
 set(TRNSIM_RENDER_EMBREE_SOURCES
+  embree_scene.cpp
 )
 # --- EGL/OpenGL renderer and photometry (camera area) ---
 set(TRNSIM_RENDER_GL_SOURCES
@@ -22,6 +23,8 @@ trnsim_add_library(render
   ${TRNSIM_RENDER_GL_SOURCES}
 )
 target_link_libraries(trnsim_render PUBLIC trnsim::env trnsim::core)
+# --- Embree scene (lidar area): Embree stays private to render ---
+target_link_libraries(trnsim_render PRIVATE embree)
 # --- EGL/OpenGL renderer and photometry (camera area): EGL, GL and GDAL stay private ---
 target_link_libraries(trnsim_render PRIVATE OpenGL::EGL OpenGL::OpenGL GDAL::GDAL fmt::fmt)
 target_compile_definitions(trnsim_render PUBLIC TRNSIM_HAS_EGL=1)

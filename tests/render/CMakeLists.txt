@@ -3,6 +3,7 @@
 trnsim_add_test(ray_march SOURCES ray_march_test.cpp LIBS trnsim::render)
 trnsim_add_test(terrain_map SOURCES terrain_map_test.cpp LIBS trnsim::render)
 # --- Embree scene (lidar area) ---
+trnsim_add_test(embree_scene SOURCES embree_scene_test.cpp LIBS trnsim::render)
 # --- renderer (camera area) ---
 trnsim_add_test(photometry SOURCES photometry_test.cpp LIBS trnsim::render)
 trnsim_add_test(gl_renderer SOURCES gl_renderer_test.cpp LIBS trnsim::render)
