@@ -224,14 +224,30 @@ DemProduct ReadDem(const DemConfig& cfg) {
   out.scale = scale;
   out.offset = offset;
 
+  const bool flip_cols = dlon < 0;
+  double adlon = std::abs(dlon);
+  double west = (flip_cols ? lon0 + (cols - 1) * dlon : lon0) - 0.5 * adlon;  // west edge
+  double north_or_first_edge = lat0 - 0.5 * dlat;
+  double adlat = dlat;
+  // Products whose projected pixel size is rounded (LDEM_4's label: MAP_SCALE
+  // 7580.84 m for 0.25 deg = 7580.80 m) drift from their nominal grid by a few
+  // ppm; a grid within 2e-5 of spanning 360 (180) deg is snapped to it, with
+  // its edges on multiples of half a post.
+  if (std::abs(cols * adlon - 360.0) < 2e-5 * 360.0) {
+    adlon = 360.0 / cols;
+    west = std::round(west / (0.5 * adlon)) * (0.5 * adlon);
+  }
+  if (std::abs(rows * std::abs(dlat) - 180.0) < 2e-5 * 180.0) {
+    adlat = (dlat < 0 ? -180.0 : 180.0) / rows;
+    north_or_first_edge = dlat < 0 ? 90.0 : -90.0;
+  }
   GeoGrid g;
   g.rows = rows;
   g.cols = cols;
-  const bool flip_cols = dlon < 0;
-  g.dlon_rad = std::abs(dlon) * kDegToRad;
-  g.lon0_rad = (flip_cols ? lon0 + (cols - 1) * dlon : lon0) * kDegToRad;
-  g.lat0_rad = lat0 * kDegToRad;
-  g.dlat_rad = dlat * kDegToRad;
+  g.dlon_rad = adlon * kDegToRad;
+  g.lon0_rad = (west + 0.5 * adlon) * kDegToRad;
+  g.lat0_rad = (north_or_first_edge + 0.5 * adlat) * kDegToRad;
+  g.dlat_rad = adlat * kDegToRad;
   GeoRaster raster(g);
   std::vector<double> line(static_cast<size_t>(cols));
   for (int r = 0; r < rows; ++r) {
@@ -324,6 +340,11 @@ void WriteDem(const GeoRaster& raster, const std::filesystem::path& path,
               const DemWriteOptions& options) {
   RegisterGdal();
   QuietGdal quiet;
+  // Only GeoTIFF can state heights above an ellipsoid at geodetic latitude;
+  // ISIS3 cubes declare planetocentric latitude (GDAL reads them as a sphere).
+  if (options.format != "GTiff") {
+    throw DataError(path, "can only write GTiff DEMs, not '" + options.format + "'");
+  }
   GDALDriver* driver = GetGDALDriverManager()->GetDriverByName(options.format.c_str());
   if (!driver) throw DataError(path, "GDAL has no driver '" + options.format + "'");
   std::error_code ec;

@@ -1,6 +1,6 @@
 #pragma once
 // DEM rasters read through GDAL (PDS3 IMG/LBL, GeoTIFF, ISIS3 cubes, or any
-// other GDAL raster on a geographic or equirectangular grid) and GeoTIFF / ISIS3
+// other GDAL raster on a geographic or equirectangular grid) and GeoTIFF
 // writing. GDAL stays inside env/dem.cpp.
 //
 // Reading honours the band's scale and offset (value = DN * scale + offset,
@@ -74,7 +74,7 @@ std::unique_ptr<RasterTerrain> LoadDem(const std::filesystem::path& path,
                                        Interpolation interp = Interpolation::kBilinear);
 
 struct DemWriteOptions {
-  std::string format = "GTiff";  // "GTiff" or "ISIS3"
+  std::string format = "GTiff";  // only GTiff (ISIS3 would declare planetocentric latitude)
   std::map<std::string, std::string> metadata;
 };
 

@@ -67,7 +67,7 @@ double FreshNormalizedProfile(double r) {
 // function of these constants, so deterministic.
 class CraterProfileTable {
  public:
-  static constexpr int kLevels = 33;        // tau = 0, 1/64, ..., 0.5
+  static constexpr int kLevels = 33;        // tau_l = 0.5 (l / 32)^2: fine steps near fresh
   static constexpr double kTauMax = 0.5;
   static constexpr double kRMax = 4.0;
   static constexpr int kNr = 801;           // dr = 0.005
@@ -80,9 +80,10 @@ class CraterProfileTable {
 
   double Eval(double r, double tau) const {
     if (r >= kRMax) return 0.0;
-    const double ft = std::clamp(tau, 0.0, kTauMax) / kTauMax * (kLevels - 1);
+    const double ft = LevelOf(tau);
     const int l0 = std::min(static_cast<int>(ft), kLevels - 2);
-    const double wt = ft - l0;
+    // Linear in tau between the two levels.
+    const double wt = (std::clamp(tau, 0.0, kTauMax) - TauOf(l0)) / (TauOf(l0 + 1) - TauOf(l0));
     if (l0 == 0 && wt == 0.0) return FreshNormalizedProfile(r);  // exact fresh profile
     const double fr = r / dr_;
     const int i0 = std::min(static_cast<int>(fr), kNr - 2);
@@ -96,7 +97,7 @@ class CraterProfileTable {
   /// Radial fraction beyond which |g| < 1e-4 for any tau up to `tau`.
   double Extent(double tau) const {
     if (tau <= 0.0) return 1.5;
-    const double ft = std::clamp(tau, 0.0, kTauMax) / kTauMax * (kLevels - 1);
+    const double ft = LevelOf(tau);
     const int l1 = std::min(static_cast<int>(std::ceil(ft)), kLevels - 1);
     double e = 1.5;
     for (int l = 0; l <= l1; ++l) e = std::max(e, extent_[l]);
@@ -104,10 +105,17 @@ class CraterProfileTable {
   }
 
  private:
+  static double TauOf(int l) {
+    const double f = static_cast<double>(l) / (kLevels - 1);
+    return kTauMax * f * f;
+  }
+  static double LevelOf(double tau) {
+    return std::sqrt(std::clamp(tau, 0.0, kTauMax) / kTauMax) * (kLevels - 1);
+  }
+
   CraterProfileTable() : dr_(kRMax / (kNr - 1)) {
     std::vector<double> h(kNr), a(kNr), c(kNr), diag(kNr), cp(kNr), dp(kNr);
     for (int i = 0; i < kNr; ++i) h[i] = FreshNormalizedProfile(i * dr_);
-    const double dtau = kTauMax / (kLevels - 1) / kSubsteps;
     const double inv_dr2 = 1.0 / (dr_ * dr_);
     for (int i = 0; i < kNr; ++i) {
       if (i == 0) {
@@ -123,6 +131,7 @@ class CraterProfileTable {
     extent_.resize(kLevels);
     g_[0] = h;
     for (int l = 1; l < kLevels; ++l) {
+      const double dtau = (TauOf(l) - TauOf(l - 1)) / kSubsteps;
       for (int s = 0; s < kSubsteps; ++s) {
         // (1 + dtau (a + c)) h_i - dtau a h_{i-1} - dtau c h_{i+1} = h_i^old; h_{N-1} = 0.
         const int n = kNr - 1;  // unknowns 0..n-1

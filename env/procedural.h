@@ -31,9 +31,10 @@
 // / R^2) and its profile is the fresh profile diffused for tau under the 2-D
 // axisymmetric diffusion equation dh/dt = kappa lap(h) (topographic diffusion,
 // as Fassett & Thomson 2014 model crater degradation): depth and rim decrease,
-// the rim widens and the crater fills in. Profiles are tabulated once for 33
-// levels of tau in [0, 0.5] on r in [0, 4] (implicit Euler, deterministic) and
-// interpolated. Distributions: none (all fresh), uniform (tau ~ U(0, tau_max))
+// the rim widens and the crater fills in (tau = 0.01 / 0.05 / 0.2 leave about
+// 78 / 49 / 16 % of the fresh depth). Profiles are tabulated once for 33 levels
+// tau_l = 0.5 (l/32)^2 on r in [0, 4] (implicit Euler, h = 0 at r = 4,
+// deterministic) and interpolated linearly in r and tau. Distributions: none (all fresh), uniform (tau ~ U(0, tau_max))
 // or age (tau = U(0, 1) * kappa_t_m2 / R^2, capped at tau_max: small craters
 // degrade faster, as on the Moon).
 //
@@ -91,7 +92,7 @@ struct CraterConfig {
   double d_min_m = 0.0;              // 0: 4 grid cells
   double d_max_m = 500.0;
   DegradationModel degradation = DegradationModel::kUniform;
-  double tau_max = 0.15;        // cap (and the upper end of "uniform"), <= 0.5
+  double tau_max = 0.05;        // cap (and the upper end of "uniform"), <= 0.5
   double kappa_t_m2 = 2500.0;   // "age" model: diffusivity x age [m^2]
   std::vector<CraterSpec> list;  // explicit craters, added to the random ones
 };
