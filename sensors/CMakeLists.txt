@@ -10,6 +10,7 @@ set(TRNSIM_SENSORS_LIDAR_SOURCES
 )
 # --- camera (camera area) ---
 set(TRNSIM_SENSORS_CAMERA_SOURCES
+  camera.cpp
 )
 trnsim_add_library(sensors
   ${TRNSIM_SENSORS_DESCENT_SOURCES}
@@ -17,3 +18,5 @@ trnsim_add_library(sensors
   ${TRNSIM_SENSORS_CAMERA_SOURCES}
 )
 target_link_libraries(trnsim_sensors PUBLIC trnsim::render trnsim::env trnsim::core)
+# --- camera (camera area): JSON sidecars ---
+target_link_libraries(trnsim_sensors PRIVATE nlohmann_json::nlohmann_json fmt::fmt)

@@ -5,3 +5,4 @@ trnsim_add_test(velocimeter SOURCES velocimeter_test.cpp LIBS trnsim::sensors)
 trnsim_add_test(sensor_log SOURCES sensor_log_test.cpp LIBS trnsim::sensors)
 # --- laser altimeter, flash LIDAR (lidar area) ---
 # --- camera (camera area) ---
+trnsim_add_test(camera SOURCES camera_test.cpp LIBS trnsim::sensors nlohmann_json::nlohmann_json)
