@@ -27,9 +27,10 @@
 // dQ̄nm/dt = e_nm Q̄n,m+1, e_nm = sqrt((n-m)(n+m+1)) (sqrt(n(n+1)/2) for m = 0).
 // Nothing divides by u, so the poles need no special case.
 //
-// Cost per (n, m) term: the recursion (3 mul, 1 sub) and six accumulations
-// (potential C/S, radial (n+1) C/S, t-derivative C/S: 7 mul + 7 add), all
+// Cost per (n, m) term: the recursion (4 mul, 1 sub) and six accumulations
+// (potential C/S, radial (n+1) C/S, t-derivative C/S: 6 mul + 6 add), all
 // coefficients precomputed at construction: no sqrt or division in the loops.
+// Columns 2p and 2p+1 share one Eigen::Array2d (SSE2) register.
 
 namespace trnsim {
 
