@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "core/errors.h"
+#include "env/terrain_stack.h"
 
 namespace trnsim {
 
@@ -195,46 +196,81 @@ EmbreeSceneConfig LoadEmbreeSceneConfig(const ConfigNode& node) {
   return c;
 }
 
+namespace {
+
+// A grid over a lat/lon box with posts about res_m apart, coarsened until it
+// has at most max_posts posts.
+GeoGrid GridOverBox(const GeoBox& b, double res_m, int64_t max_posts) {
+  const double r_moon = Ellipsoid::Moon().a();
+  double lon_span = b.lon_max_rad - b.lon_min_rad;
+  if (lon_span <= 0) lon_span += kTwoPi;
+  const double lat_span = b.lat_max_rad - b.lat_min_rad;
+  const double coslat = std::max(std::cos(0.5 * (b.lat_min_rad + b.lat_max_rad)), 1e-3);
+  auto posts = [&](double r) {
+    return (std::ceil(lat_span * r_moon / r) + 1) * (std::ceil(lon_span * r_moon * coslat / r) + 1);
+  };
+  while (posts(res_m) > static_cast<double>(max_posts)) res_m *= 1.25;
+  GeoGrid g;
+  g.rows = std::max(2, static_cast<int>(std::ceil(lat_span * r_moon / res_m)) + 1);
+  g.cols = std::max(2, static_cast<int>(std::ceil(lon_span * r_moon * coslat / res_m)) + 1);
+  g.lat0_rad = b.lat_max_rad;
+  g.dlat_rad = -lat_span / (g.rows - 1);
+  g.lon0_rad = b.lon_min_rad;
+  g.dlon_rad = lon_span / (g.cols - 1);
+  return g;
+}
+
+GeoGrid GlobalGrid(double spacing_deg) {
+  GeoGrid g;
+  g.rows = static_cast<int>(std::lround(180.0 / spacing_deg)) + 1;
+  g.cols = static_cast<int>(std::lround(360.0 / spacing_deg)) + 1;
+  g.lat0_rad = kPi / 2;
+  g.dlat_rad = -kPi / (g.rows - 1);
+  g.lon0_rad = -kPi;
+  g.dlon_rad = kTwoPi / (g.cols - 1);
+  return g;
+}
+
+double GridSpacing_m(const GeoGrid& g) {
+  const double lat_mid = g.lat_of_row(0.5 * (g.rows - 1));
+  return std::max(std::abs(g.dlat_rad), g.dlon_rad * std::cos(lat_mid)) * Ellipsoid::Moon().a();
+}
+
+// The layer for one source: its own raster's posts when it has a regional
+// raster on geodetic posts (a wrapping raster gets the seam column repeated),
+// else a grid over its bounds (global: global_spacing_deg).
+SceneLayer LayerForSource(const TerrainSource& src, const std::string& name,
+                          double global_spacing_deg, int64_t max_posts) {
+  const GeoBox b = src.bounds();
+  if (const GeoRaster* r = src.ellipsoidal_raster()) {
+    GeoGrid g = r->grid();
+    if (r->wraps_longitude()) g.cols += 1;  // close the seam
+    if (!b.global && static_cast<int64_t>(g.rows) * g.cols <= max_posts) return {name, g, 0};
+  }
+  if (b.global) return {name, GlobalGrid(global_spacing_deg), 0};
+  return {name, GridOverBox(b, src.resolution_m(), max_posts), 0};
+}
+
+}  // namespace
+
 std::vector<SceneLayer> PlanSceneLayers(const TerrainSource& terrain, const LandingFrame& site,
                                         const std::vector<LocalLayerSpec>& local_layers,
                                         double global_spacing_deg, int64_t max_posts_per_layer) {
   std::vector<SceneLayer> layers;
   const GeoBox b = terrain.bounds();
-  const double r_moon = Ellipsoid::Moon().a();
-  if (b.global) {
-    GeoGrid g;
-    g.rows = static_cast<int>(std::lround(180.0 / global_spacing_deg)) + 1;
-    g.cols = static_cast<int>(std::lround(360.0 / global_spacing_deg)) + 1;
-    g.lat0_rad = kPi / 2;
-    g.dlat_rad = -kPi / (g.rows - 1);
-    g.lon0_rad = -kPi;
-    g.dlon_rad = kTwoPi / (g.cols - 1);
-    layers.push_back({"global", g, 0});
+  if (const auto* stack = dynamic_cast<const TerrainStack*>(&terrain)) {
+    // Native posts of every layer of the stack (base first); the stack's own
+    // blended heights are sampled at them.
+    const std::vector<TerrainLayerInfo> infos = stack->CalcLayerInfo();
+    for (size_t i = 0; i < infos.size(); ++i) {
+      layers.push_back(LayerForSource(*infos[i].source, i == 0 ? "base" : "stack_" + std::to_string(i),
+                                      global_spacing_deg, max_posts_per_layer));
+    }
   } else {
-    double lon_span = b.lon_max_rad - b.lon_min_rad;
-    if (lon_span <= 0) lon_span += kTwoPi;
-    const double lat_span = b.lat_max_rad - b.lat_min_rad;
-    const double coslat = std::cos(0.5 * (b.lat_min_rad + b.lat_max_rad));
-    double res = terrain.resolution_m();
-    auto posts = [&](double res_m) {
-      const double nr = std::ceil(lat_span * r_moon / res_m) + 1;
-      const double nc = std::ceil(lon_span * r_moon * coslat / res_m) + 1;
-      return nr * nc;
-    };
-    while (posts(res) > static_cast<double>(max_posts_per_layer)) res *= 1.25;
-    GeoGrid g;
-    g.rows = std::max(2, static_cast<int>(std::ceil(lat_span * r_moon / res)) + 1);
-    g.cols = std::max(2, static_cast<int>(std::ceil(lon_span * r_moon * coslat / res)) + 1);
-    g.lat0_rad = b.lat_max_rad;
-    g.dlat_rad = -lat_span / (g.rows - 1);
-    g.lon0_rad = b.lon_min_rad;
-    g.dlon_rad = lon_span / (g.cols - 1);
-    layers.push_back({"regional", g, 0});
+    layers.push_back(LayerForSource(terrain, b.global ? "global" : "regional", global_spacing_deg,
+                                    max_posts_per_layer));
   }
-  std::vector<LocalLayerSpec> sorted = local_layers;
-  std::sort(sorted.begin(), sorted.end(),
-            [](const LocalLayerSpec& x, const LocalLayerSpec& y) { return x.spacing_m > y.spacing_m; });
-  for (const LocalLayerSpec& s : sorted) {
+  for (const LocalLayerSpec& s : local_layers) {
     const double width = 2.0 * s.half_width_m;
     // Square cells of spacing_m at the site (meridian radius M for latitude,
     // N cos(lat) for longitude, as env/geo_raster.h's MakeLocalGrid); odd post
@@ -274,9 +310,13 @@ std::vector<SceneLayer> PlanSceneLayers(const TerrainSource& terrain, const Land
                             std::to_string(g.cols) + " posts exceeds the limit of " +
                             std::to_string(max_posts_per_layer));
     }
-    const int id = static_cast<int>(layers.size());
-    layers.push_back({"local_" + std::to_string(id), g, id});
+    layers.push_back({"local", g, 0});
   }
+  // Coarse to fine (a finer layer cuts its hole in the coarser ones).
+  std::stable_sort(layers.begin(), layers.end(), [](const SceneLayer& x, const SceneLayer& y) {
+    return GridSpacing_m(x.grid) > GridSpacing_m(y.grid);
+  });
+  for (size_t i = 0; i < layers.size(); ++i) layers[i].layer_id = static_cast<int>(i);
   return layers;
 }
 

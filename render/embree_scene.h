@@ -90,10 +90,14 @@ struct LocalLayerSpec {
   double spacing_m = 2.0;
 };
 
-/// Layers for a terrain: a global base every `global_spacing_deg` when the
-/// terrain is global (else one layer over its bounds at its resolution, capped
-/// to `max_posts_per_layer`), then each local layer around `site`, clipped to
-/// the terrain's bounds, from coarse to fine. layer_id = index.
+/// Layers for a terrain, sorted coarse to fine (layer_id = index):
+///  - a TerrainStack (env/terrain_stack.h): one layer per stack layer (base
+///    first), each at its raster's native posts when it has one, else over its
+///    bounds at its resolution; the stack's blended surface is what is sampled;
+///  - another source: its raster's native posts, or a grid over its bounds;
+///  - a global source without a raster: a global grid every global_spacing_deg;
+/// then each local layer around `site` (clipped to the terrain's bounds).
+/// Layers without a raster are capped to `max_posts_per_layer` by coarsening.
 std::vector<SceneLayer> PlanSceneLayers(const TerrainSource& terrain, const LandingFrame& site,
                                         const std::vector<LocalLayerSpec>& local_layers,
                                         double global_spacing_deg = 0.25,

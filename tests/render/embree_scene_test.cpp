@@ -9,6 +9,8 @@
 
 #include "core/errors.h"
 #include "core/rng.h"
+#include "env/procedural.h"
+#include "env/terrain_stack.h"
 #include "render/ray_march.h"
 #include "tests/render/lidar_terrain_doubles.h"
 #include "tests/test_util.h"
@@ -228,6 +230,83 @@ TEST(EmbreeScene, PacketsAndThreadsAgreeWithSingleRays) {
     EXPECT_EQ(one[i].range_m, two[i].range_m);  // bitwise: same path
     EXPECT_NEAR(one[i].range_m, scene.CastRay(rays[i]).range_m, 1e-6);
   }
+}
+
+ProceduralTerrainConfig SmallProcedural(const LandingFrame& L, double size_m, double res_m) {
+  ProceduralTerrainConfig c;
+  c.site_lat_rad = L.lat_rad();
+  c.site_lon_rad = L.lon_rad();
+  c.size_east_m = c.size_north_m = size_m;
+  c.resolution_m = res_m;
+  c.seed = 42;
+  c.craters.d_max_m = 60.0;
+  c.roughness.rms_m = 0.3;
+  c.roughness.reference_scale_m = 50.0;
+  return c;
+}
+
+// Both casters see the same surface: the raster's bilinear interpolation
+// (Embree's layer sits on the raster's own posts and refines on the bilinear
+// patch), so they agree far below the 1 cm the issue asks for.
+TEST(EmbreeScene, AgreesWithTheRayMarchOnOneMetreProceduralTerrain) {
+  const LandingFrame L(-8 * kDeg, 12 * kDeg);
+  const std::unique_ptr<RasterTerrain> terrain =
+      MakeProceduralTerrainSource(SmallProcedural(L, 400.0, 1.0));
+  const std::vector<SceneLayer> layers = PlanSceneLayers(*terrain, L, {});
+  ASSERT_EQ(layers.size(), 1u);
+  EXPECT_EQ(layers[0].grid.rows, terrain->raster().rows());  // native posts
+  const EmbreeScene scene(*terrain, layers);
+  const TerrainRayMarcher march(*terrain);
+  Rng rng(21);
+  double max_diff = 0.0;
+  int compared = 0;
+  for (int i = 0; i < 300; ++i) {
+    Ray ray;
+    ray.origin_M = L.ToM({rng.Uniform(-120, 120), rng.Uniform(-120, 120), rng.Uniform(20, 80)});
+    ray.dir_M = RandomDownDir(L, &rng, 30 * kDeg);
+    const RayHit a = scene.CastRay(ray), b = march.CastRay(ray);
+    ASSERT_EQ(a.hit, b.hit) << i;
+    if (!a.hit) continue;
+    ++compared;
+    max_diff = std::max(max_diff, std::abs(a.range_m - b.range_m));
+  }
+  EXPECT_GT(compared, 250);
+  EXPECT_LT(max_diff, 1e-2);
+  EXPECT_LT(max_diff, 1e-3);  // in fact the march's own tolerance
+}
+
+TEST(EmbreeScene, TerrainStackLayersFromOrbitToTouchdown) {
+  const LandingFrame L(3 * kDeg, 23.5 * kDeg);
+  auto stack = std::make_unique<TerrainStack>();
+  stack->AddLayer(MakeProceduralTerrainSource(SmallProcedural(L, 2000.0, 4.0)),
+                  {BlendMode::kAdd, 200.0});
+  const std::vector<SceneLayer> layers = PlanSceneLayers(*stack, L, {}, 0.5);
+  ASSERT_EQ(layers.size(), 2u);
+  const EmbreeScene scene(*stack, layers);
+  const TerrainRayMarcher march(*stack);
+  // From 100 km straight down onto the site: the fine layer.
+  Ray ray;
+  ray.origin_M = L.ToM({10, -20, 100000});
+  ray.dir_M = -L.R_ML().col(2);
+  RayHit a = scene.CastRay(ray);
+  ASSERT_TRUE(a.hit);
+  EXPECT_EQ(a.layer, 1);
+  EXPECT_NEAR(a.range_m, march.CastRay(ray).range_m, 1e-2);
+  // From 100 km, 300 km away: the global base (the bare ellipsoid).
+  ray.origin_M = L.ToM({300000, 0, 100000});
+  ray.dir_M = -Ellipsoid::Moon().CalcNormal(L.lat_rad(), L.lon_rad() + 300000.0 / 1738000.0);
+  a = scene.CastRay(ray);
+  ASSERT_TRUE(a.hit);
+  EXPECT_EQ(a.layer, 0);
+  EXPECT_NEAR(a.range_m, march.CastRay(ray).range_m, 1e-2);
+  // 10 m above the ground near the site, slanted.
+  const double h = stack->CalcHeight(L.lat_rad(), L.lon_rad());
+  ray.origin_M = L.ToM({5, 5, h + 10});
+  ray.dir_M = L.R_ML() * Eigen::Vector3d(0.3, -0.2, -1).normalized();
+  a = scene.CastRay(ray);
+  ASSERT_TRUE(a.hit);
+  EXPECT_EQ(a.layer, 1);
+  EXPECT_NEAR(a.range_m, march.CastRay(ray).range_m, 1e-2);
 }
 
 TEST(EmbreeScene, BadLayersAreConfigErrors) {
