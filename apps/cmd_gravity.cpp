@@ -59,7 +59,8 @@ struct Result {
 
 std::string_view Trim(std::string_view s) {
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
+    s.remove_suffix(1);
   return s;
 }
 
@@ -68,7 +69,8 @@ std::vector<std::string_view> SplitCsv(std::string_view line) {
   std::size_t start = 0;
   while (true) {
     const std::size_t comma = line.find(',', start);
-    out.push_back(Trim(line.substr(start, comma == std::string_view::npos ? comma : comma - start)));
+    out.push_back(
+        Trim(line.substr(start, comma == std::string_view::npos ? comma : comma - start)));
     if (comma == std::string_view::npos) break;
     start = comma + 1;
   }
@@ -105,8 +107,8 @@ std::vector<PointRow> ReadPoints(const std::filesystem::path& path) {
       continue;
     }
     if (f.size() != n_fields) {
-      throw DataError(path, fmt::format("line {}: {} fields, the header has {}", line_no, f.size(),
-                                        n_fields));
+      throw DataError(
+          path, fmt::format("line {}: {} fields, the header has {}", line_no, f.size(), n_fields));
     }
     PointRow row;
     row.name = std::string(f[col[0]]);
@@ -115,16 +117,16 @@ std::vector<PointRow> ReadPoints(const std::filesystem::path& path) {
       double value = 0.0;
       const auto [ptr, ec] = std::from_chars(v.data(), v.data() + v.size(), value);
       if (v.empty() || ec != std::errc() || ptr != v.data() + v.size() || !std::isfinite(value)) {
-        throw DataError(path, fmt::format("line {}: bad number '{}' in column {}", line_no, v,
-                                          kNames[k + 1]));
+        throw DataError(
+            path, fmt::format("line {}: bad number '{}' in column {}", line_no, v, kNames[k + 1]));
       }
       row.p_MQ_M[k] = value;
     }
     const std::string_view nv = f[col[4]];
     const auto [ptr, ec] = std::from_chars(nv.data(), nv.data() + nv.size(), row.N);
     if (nv.empty() || ec != std::errc() || ptr != nv.data() + nv.size() || row.N < 0) {
-      throw DataError(path, fmt::format("line {}: bad degree N '{}' (an integer >= 0)", line_no,
-                                        nv));
+      throw DataError(path,
+                      fmt::format("line {}: bad degree N '{}' (an integer >= 0)", line_no, nv));
     }
     if (row.p_MQ_M.norm() < 1.0) {
       throw DataError(path, fmt::format("line {}: point at the Moon's centre", line_no));
@@ -139,9 +141,9 @@ std::vector<PointRow> ReadPoints(const std::filesystem::path& path) {
 std::string CsvHeader() { return "name,x_m,y_m,z_m,N,U,ax,ay,az\n"; }
 
 std::string CsvRow(const std::string& name, const Eigen::Vector3d& p, int N, const Result& r) {
-  return fmt::format("{},{},{},{},{},{},{},{},{}\n", name, FormatDouble(p.x()),
-                     FormatDouble(p.y()), FormatDouble(p.z()), N, FormatDouble(r.U),
-                     FormatDouble(r.a.x()), FormatDouble(r.a.y()), FormatDouble(r.a.z()));
+  return fmt::format("{},{},{},{},{},{},{},{},{}\n", name, FormatDouble(p.x()), FormatDouble(p.y()),
+                     FormatDouble(p.z()), N, FormatDouble(r.U), FormatDouble(r.a.x()),
+                     FormatDouble(r.a.y()), FormatDouble(r.a.z()));
 }
 
 Result Evaluate(const GravityModel& model, const Eigen::Vector3d& p, int N) {
@@ -172,9 +174,9 @@ void Run(const GravityArgs& args) {
     const Eigen::Vector3d p = Ellipsoid::Moon().CalcCartesian(g);
     if (p.norm() < 1.0) throw UsageError("the point is at the Moon's centre");
     const Result r = Evaluate(*model, p, model->degree());
-    const nlohmann::ordered_json j = {{"x_m", p.x()}, {"y_m", p.y()}, {"z_m", p.z()},
-                              {"N", model->degree()}, {"U", r.U}, {"ax", r.a.x()},
-                              {"ay", r.a.y()}, {"az", r.a.z()}};
+    const nlohmann::ordered_json j = {{"x_m", p.x()},         {"y_m", p.y()}, {"z_m", p.z()},
+                                      {"N", model->degree()}, {"U", r.U},     {"ax", r.a.x()},
+                                      {"ay", r.a.y()},        {"az", r.a.z()}};
     if (!args.out.empty()) {
       WriteFileAtomically(args.out, CsvHeader() + CsvRow("point", p, model->degree(), r));
     }

@@ -44,9 +44,9 @@ void RunModel(benchmark::State& state, const GravityModel& model) {
   }
   const double terms = 0.5 * (model.degree() + 1.0) * (model.degree() + 2.0);
   state.counters["terms"] = terms;
-  state.counters["ns_per_term"] = benchmark::Counter(
-      terms * static_cast<double>(state.iterations()),
-      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["ns_per_term"] =
+      benchmark::Counter(terms * static_cast<double>(state.iterations()),
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
 void BM_Lp165pFile(benchmark::State& state) {

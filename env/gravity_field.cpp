@@ -26,8 +26,8 @@ void SphericalHarmonicCoefficients::Resize(int new_degree) {
 
 SphericalHarmonicCoefficients SphericalHarmonicCoefficients::Truncated(int n_max) const {
   if (n_max < 0 || n_max > degree) {
-    throw DataError(source, fmt::format("degree {} requested but the field {} has degree {}",
-                                        n_max, name, degree));
+    throw DataError(source, fmt::format("degree {} requested but the field {} has degree {}", n_max,
+                                        name, degree));
   }
   SphericalHarmonicCoefficients out = *this;
   out.degree = n_max;
@@ -48,8 +48,8 @@ std::string_view Trim(std::string_view s) {
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t' || s.front() == '\r')) {
     s.remove_prefix(1);
   }
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r' ||
-                        s.back() == '\n')) {
+  while (!s.empty() &&
+         (s.back() == ' ' || s.back() == '\t' || s.back() == '\r' || s.back() == '\n')) {
     s.remove_suffix(1);
   }
   return s;
@@ -201,8 +201,8 @@ SphericalHarmonicCoefficients ParseCofText(std::string_view text,
       double c = 0.0;
       double s = 0.0;
       if (!ParseDouble(Columns(line, 14, 24), &c)) {
-        err.Throw(fmt::format("bad C coefficient '{}' (columns 15-38)",
-                              Trim(Columns(line, 14, 24))));
+        err.Throw(
+            fmt::format("bad C coefficient '{}' (columns 15-38)", Trim(Columns(line, 14, 24))));
       }
       const std::string_view s_field = Trim(Columns(line, 38, std::string_view::npos));
       if (!s_field.empty() && !ParseDouble(s_field, &s)) {

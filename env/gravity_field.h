@@ -19,11 +19,11 @@
 namespace trnsim {
 
 struct SphericalHarmonicCoefficients {
-  std::string name;            ///< e.g. "LP165P" or "builtin LP165P"
-  std::string source;          ///< the file it came from, or "builtin"
-  double gm_m3ps2 = 0.0;       ///< GM of the field
+  std::string name;       ///< e.g. "LP165P" or "builtin LP165P"
+  std::string source;     ///< the file it came from, or "builtin"
+  double gm_m3ps2 = 0.0;  ///< GM of the field
   double reference_radius_m = 0.0;
-  int degree = 0;              ///< highest degree held (order <= degree)
+  int degree = 0;  ///< highest degree held (order <= degree)
   /// Fully normalized C̄nm, S̄nm at Index(n, m) = n(n+1)/2 + m; C[0] = 1.
   std::vector<double> C;
   std::vector<double> S;

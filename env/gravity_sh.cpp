@@ -110,9 +110,9 @@ SphericalHarmonicGravity::SphericalHarmonicGravity(const SphericalHarmonicCoeffi
     if (n > m) {
       const double nm = (n - m) * 1.0 * (n + m);
       *a = std::sqrt((2.0 * n - 1.0) * (2.0 * n + 1.0) / nm);
-      *b = n > m + 1 ? std::sqrt((2.0 * n + 1.0) * (n + m - 1.0) * (n - m - 1.0) /
-                                 (nm * (2.0 * n - 3.0)))
-                     : 0.0;
+      *b = n > m + 1
+               ? std::sqrt((2.0 * n + 1.0) * (n + m - 1.0) * (n - m - 1.0) / (nm * (2.0 * n - 3.0)))
+               : 0.0;
     }
     *c = field.Cnm(n, m);
     *s = field.Snm(n, m);
@@ -291,8 +291,7 @@ Eigen::Vector3d SphericalHarmonicGravity::CalcAcceleration(const Eigen::Vector3d
 }
 
 void SphericalHarmonicGravity::CalcPotentialAndAcceleration(const Eigen::Vector3d& p_MQ_M,
-                                                            double* U,
-                                                            Eigen::Vector3d* a) const {
+                                                            double* U, Eigen::Vector3d* a) const {
   Evaluate<true>(p_MQ_M, degree_, U, a);
 }
 
@@ -300,8 +299,8 @@ void SphericalHarmonicGravity::CalcPotentialAndAcceleration(const Eigen::Vector3
                                                             int max_degree, double* U,
                                                             Eigen::Vector3d* a) const {
   if (max_degree < 0 || max_degree > degree_) {
-    throw std::invalid_argument(fmt::format("degree {} outside 0..{} of {}", max_degree, degree_,
-                                            description_));
+    throw std::invalid_argument(
+        fmt::format("degree {} outside 0..{} of {}", max_degree, degree_, description_));
   }
   Evaluate<true>(p_MQ_M, max_degree, U, a);
 }

@@ -65,9 +65,9 @@ class SphericalHarmonicGravity final : public GravityModel {
   // Terms at degree n of the column pair (2p, 2p+1): lane 0 order 2p, lane 1
   // order 2p+1 (both evaluated together, see gravity_sh.cpp).
   struct PairTerm {
-    Eigen::Array2d a;   // recursion: Q̄nm = a t Q̄n-1,m - b Q̄n-2,m
+    Eigen::Array2d a;  // recursion: Q̄nm = a t Q̄n-1,m - b Q̄n-2,m
     Eigen::Array2d b;
-    Eigen::Array2d c;   // C̄nm, S̄nm
+    Eigen::Array2d c;  // C̄nm, S̄nm
     Eigen::Array2d s;
     Eigen::Array2d ec;  // e(n,m-1) C̄n,m-1 and e(n,m-1) S̄n,m-1, with dQ̄n,m-1/dt = e Q̄nm
     Eigen::Array2d es;
@@ -82,7 +82,7 @@ class SphericalHarmonicGravity final : public GravityModel {
   std::string description_;
   std::vector<std::size_t> pair_begin_;  // first PairTerm (n = 2p) of pair p
   std::vector<PairTerm> terms_;          // 16-byte aligned (C++17 aligned new)
-  std::vector<double> sectorial_;          // Q̄mm / Q̄m-1,m-1
+  std::vector<double> sectorial_;        // Q̄mm / Q̄m-1,m-1
 };
 
 }  // namespace trnsim

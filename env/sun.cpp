@@ -65,7 +65,8 @@ UtcDateTime ParseUtc(const std::string& text, const std::string& key) {
   int consumed = 0;
   const int got = std::sscanf(text.c_str(), "%d-%d-%d%n", &t.year, &t.month, &t.day, &consumed);
   if (got != 3) {
-    throw ConfigError("", 0, key, fmt::format("'{}' is not a UTC date YYYY-MM-DD[THH:MM[:SS]]", text));
+    throw ConfigError("", 0, key,
+                      fmt::format("'{}' is not a UTC date YYYY-MM-DD[THH:MM[:SS]]", text));
   }
   std::string rest = text.substr(static_cast<std::size_t>(consumed));
   if (!rest.empty() && rest != "Z") {
@@ -93,9 +94,9 @@ UtcDateTime ParseUtc(const std::string& text, const std::string& key) {
   if (t.month < 1 || t.month > 12 || t.day < 1 || t.day > kDays[t.month - 1] || t.hour < 0 ||
       t.hour > 23 || t.minute < 0 || t.minute > 59 || t.second < 0.0 || t.second >= 61.0 ||
       t.year < 1900 || t.year > 2100) {
-    throw ConfigError("", 0, key,
-                      fmt::format("'{}' is out of range (years 1900-2100, a valid day and time)",
-                                  text));
+    throw ConfigError(
+        "", 0, key,
+        fmt::format("'{}' is out of range (years 1900-2100, a valid day and time)", text));
   }
   return t;
 }
@@ -106,7 +107,8 @@ double CalcJulianDate(const UtcDateTime& utc) {
   const int y = utc.year + 4800 - a;
   const int m = utc.month + 12 * a - 3;
   const long jdn = utc.day + (153 * m + 2) / 5 + 365L * y + y / 4 - y / 100 + y / 400 - 32045;
-  return static_cast<double>(jdn) - 0.5 + (utc.hour + (utc.minute + utc.second / 60.0) / 60.0) / 24.0;
+  return static_cast<double>(jdn) - 0.5 +
+         (utc.hour + (utc.minute + utc.second / 60.0) / 60.0) / 24.0;
 }
 
 Eigen::Matrix3d CalcMoonOrientationJM(double jd) {
@@ -143,10 +145,9 @@ Eigen::Vector3d CalcMoonPositionGeocentric_J(double jd) {
                      0.11 * SinDeg(186.5 + 966404.03 * T);
   const double lat = 5.13 * SinDeg(93.3 + 483202.02 * T) + 0.28 * SinDeg(228.2 + 960400.89 * T) -
                      0.28 * SinDeg(318.3 + 6003.15 * T) - 0.17 * SinDeg(217.6 - 407332.21 * T);
-  const double parallax = 0.9508 + 0.0518 * CosDeg(135.0 + 477198.87 * T) +
-                          0.0095 * CosDeg(259.3 - 413335.36 * T) +
-                          0.0078 * CosDeg(235.7 + 890534.22 * T) +
-                          0.0028 * CosDeg(269.9 + 954397.74 * T);
+  const double parallax =
+      0.9508 + 0.0518 * CosDeg(135.0 + 477198.87 * T) + 0.0095 * CosDeg(259.3 - 413335.36 * T) +
+      0.0078 * CosDeg(235.7 + 890534.22 * T) + 0.0028 * CosDeg(269.9 + 954397.74 * T);
   const double dist_m = kEarthRadius_m / SinDeg(parallax);
   return EclipticToEquatorial(lon - kPrecession_degpcy * T, lat, dist_m);
 }

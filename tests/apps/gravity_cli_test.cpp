@@ -73,8 +73,8 @@ TEST(GravityCli, PointsRoundTripWithPerRowDegrees) {
   EXPECT_FALSE(std::filesystem::exists(dir / "out.csv.partial"));
   const auto rows = ReadCsv(ReadTextFile(dir / "out.csv"));
   ASSERT_EQ(rows.size(), 3u);
-  EXPECT_EQ(rows[0], (std::vector<std::string>{"name", "x_m", "y_m", "z_m", "N", "U", "ax", "ay",
-                                               "az"}));
+  EXPECT_EQ(rows[0],
+            (std::vector<std::string>{"name", "x_m", "y_m", "z_m", "N", "U", "ax", "ay", "az"}));
   const SphericalHarmonicGravity field(BuiltinLp165pCoefficients(), -1);
   const std::vector<Eigen::Vector3d> points{{1740000.0, 10000.5, -20000.25},
                                             {-1.2e6, 1.1e6, 0.7e6}};

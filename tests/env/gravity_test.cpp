@@ -106,9 +106,9 @@ TEST(Gravity, DegreeTwoMatchesClosedForm) {
     const double r = p.norm();
     const double W = p.dot(A * p);
     const double U_exact = kGM / r + kGM * kR * kR * W / std::pow(r, 5);
-    const Eigen::Vector3d a_exact = -kGM / (r * r * r) * p +
-                                    kGM * kR * kR * (2.0 * A * p / std::pow(r, 5) -
-                                                     5.0 * W * p / std::pow(r, 7));
+    const Eigen::Vector3d a_exact =
+        -kGM / (r * r * r) * p +
+        kGM * kR * kR * (2.0 * A * p / std::pow(r, 5) - 5.0 * W * p / std::pow(r, 7));
     double U = 0.0;
     Eigen::Vector3d a;
     model.CalcPotentialAndAcceleration(p, &U, &a);
@@ -131,8 +131,8 @@ struct DirectLegendre {
     for (int k = 0; 2 * k <= n; ++k) {
       const int power = n - 2 * k;
       if (power < j) continue;
-      double coef = (k % 2 ? -1.0 : 1.0) * Binomial(n, k) * Binomial(2 * n - 2 * k, n) /
-                    std::pow(2.0, n);
+      double coef =
+          (k % 2 ? -1.0 : 1.0) * Binomial(n, k) * Binomial(2 * n - 2 * k, n) / std::pow(2.0, n);
       for (int i = 0; i < j; ++i) coef *= (power - i);
       sum += coef * std::pow(t, power - j);
     }
