@@ -19,3 +19,6 @@ target_sources(trnsim PRIVATE report.cpp)
 target_include_directories(trnsim PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_compile_definitions(trnsim PRIVATE TRNSIM_PLOT_PYTHON="${TRNSIM_PLOT_PYTHON}")
 target_link_libraries(trnsim PRIVATE trnsim::sensors trnsim::render)
+
+# --- render (camera area): trnsim render links the camera, renderer and simulator ---
+target_link_libraries(trnsim PRIVATE trnsim::sensors trnsim::render trnsim::sim fmt::fmt)

@@ -1,6 +1,263 @@
+// trnsim render: camera frames of a DEM from a pose in the site's landing
+// frame, or along a scenario's trajectory.
+//
+//   trnsim render --dem DEM.tif [--site LAT,LON] --pose "x y z roll pitch yaw"
+//                 --camera data/sensors/nav_camera.yaml [--sun-az DEG --sun-el DEG]
+//                 [--seed N] [--time-s T] --out DIR
+//   trnsim render --scenario S.yaml --times T1,T2,... [--camera CAM.yaml] --out DIR
+//
+// The pose is X_LC: position in metres (East, North, Up of L) and roll, pitch,
+// yaw in degrees (render/scene_renderer.h MakeViewPoseInL: all zero looks
+// straight down with image x along East). A single frame writes DIR/image.png
+// (8 bits) or DIR/image.tif (12/16 bits), DIR/depth.tif and DIR/frame.json.
+
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
 #include "apps/commands.h"
+#include "core/errors.h"
+#include "core/frames.h"
+#include "core/log.h"
+#include "core/rng.h"
+#include "env/dem.h"
+#include "env/sun.h"
+#include "core/output.h"
+#include "env/terrain_stack.h"
+#include "sensors/camera.h"
+#include "sim/run.h"
+#include "sim/scenario.h"
 
 namespace trnsim::apps {
-// Placeholder registration until its issue lands (replaced, never shipped).
-void AddRenderCommand(CLI::App& app) { app.add_subcommand("render", "(not built yet)"); }
+
+namespace {
+
+struct RenderArgs {
+  std::string dem;
+  std::string site;
+  std::string pose;
+  std::string camera = "data/sensors/nav_camera.yaml";
+  double sun_az_deg = 90.0;
+  double sun_el_deg = 20.0;
+  uint64_t seed = 1;
+  double time_s = 0.0;
+  std::string scenario;
+  std::string times;
+  std::string out;
+};
+
+std::vector<double> ParseNumbers(const std::string& text, const char* what, size_t count) {
+  std::string s = text;
+  for (char& c : s) {
+    if (c == ',') c = ' ';
+  }
+  std::istringstream in(s);
+  std::vector<double> v;
+  double x = 0;
+  while (in >> x) v.push_back(x);
+  if (!in.eof() || (count > 0 && v.size() != count) || v.empty()) {
+    throw UsageError(fmt::format("{} '{}': expected {} numbers", what, text,
+                                 count > 0 ? std::to_string(count) : "some"));
+  }
+  return v;
+}
+
+void RenderSingle(const RenderArgs& a) {
+  if (a.pose.empty()) throw UsageError("--pose \"x y z roll pitch yaw\" is required with --dem");
+  if (a.out.empty()) throw UsageError("--out DIR is required");
+  const std::vector<double> pose = ParseNumbers(a.pose, "--pose", 6);
+  CameraConfig cfg = LoadCameraConfigFile(a.camera);
+  std::unique_ptr<RasterTerrain> dem = LoadDem(a.dem);
+  double lat = 0, lon = 0;
+  if (!a.site.empty()) {
+    const std::vector<double> ll = ParseNumbers(a.site, "--site", 2);
+    lat = ll[0] * kDegToRad;
+    lon = ll[1] * kDegToRad;
+  } else {
+    const GeoBox b = dem->bounds();
+    lat = 0.5 * (b.lat_min_rad + b.lat_max_rad);
+    double lon_max = b.lon_max_rad;
+    if (lon_max < b.lon_min_rad) lon_max += 2 * kPi;
+    lon = WrapLongitude(0.5 * (b.lon_min_rad + lon_max));
+  }
+  if (!dem->Covers(lat, lon)) {
+    throw DataError(a.dem, fmt::format("the site ({:.6f}, {:.6f}) deg is outside the DEM",
+                                       lat * kRadToDeg, lon * kRadToDeg));
+  }
+  const LandingFrame L(lat, lon);
+  const Pose X_MC = L.X_ML() * MakeViewPoseInL({pose[0], pose[1], pose[2]}, pose[3] * kDegToRad,
+                                               pose[4] * kDegToRad, pose[5] * kDegToRad);
+  // Bad poses before the (costly) mesh build.
+  const double h = dem->CalcHeightAboveTerrain(X_MC.translation());
+  if (!std::isfinite(h)) {
+    throw ConfigError("--pose", 0, "pose", "the camera is outside the DEM's coverage");
+  }
+  if (h <= 0.0) {
+    throw ConfigError("--pose", 0, "pose",
+                      fmt::format("the camera is {:.2f} m below the terrain", -h));
+  }
+  if (a.sun_el_deg < -90 || a.sun_el_deg > 90) {
+    throw ConfigError("--sun-el", 0, "sun-el", "must be in [-90, 90] deg");
+  }
+  const Eigen::Vector3d to_sun_M =
+      CalcSunDirectionFromAzEl(L, a.sun_az_deg * kDegToRad, a.sun_el_deg * kDegToRad);
+
+  spdlog::info("render: {} ({:.3g} m posts), site ({:.5f}, {:.5f}) deg, camera {:.1f} m above "
+               "the terrain",
+               dem->description(), dem->resolution_m(), lat * kRadToDeg, lon * kRadToDeg, h);
+  std::unique_ptr<SceneRenderer> renderer;
+  std::unique_ptr<RayCaster> caster;
+  if (cfg.backend == CameraBackend::kRayCast) {
+    throw ConfigError(a.camera, 0, "renderer",
+                      "trnsim render uses the EGL renderer (renderer: egl); the ray-cast backend "
+                      "is for trnsim run and the benchmarks");
+  }
+  try {
+    renderer = MakeCameraRenderer(cfg, *dem, L, nullptr, nullptr);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(a.camera, 0, "mesh", e.what());
+  }
+  const Camera camera(cfg, std::move(renderer), *dem, L);
+  Rng rng = RngStreams(a.seed, 0).Stream(cfg.name);
+  const CameraFrame f = camera.CalcFrame(X_MC, to_sun_M, SimTime::FromSeconds(a.time_s), &rng);
+  if (!f.valid) {
+    throw DataError(a.out, "no frame written: " + f.flag);
+  }
+  const CameraFramePaths paths = SingleFramePaths(a.out, f.bits);
+  WriteCameraFrame(camera, f, paths);
+  std::printf("%s\n%s\n%s\n", paths.image.c_str(), paths.depth.c_str(), paths.sidecar.c_str());
+  spdlog::info("render: {} of {} pixels see terrain, {} lit; {}", f.valid_pixels,
+               f.intrinsics.width * f.intrinsics.height, f.lit_pixels, f.renderer);
+}
+
+// Positions in L (east_m, north_m, up_m columns) of a run's trajectory.csv.
+struct TrajectoryRow {
+  double t_s = 0;
+  Eigen::Vector3d p_L = Eigen::Vector3d::Zero();
+};
+
+std::vector<TrajectoryRow> ReadTrajectory(const std::filesystem::path& path) {
+  std::istringstream in(ReadTextFile(path));
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> cols;
+  {
+    std::stringstream h(line);
+    std::string c;
+    while (std::getline(h, c, ',')) cols.push_back(c);
+  }
+  auto col = [&](const std::string& name) {
+    for (size_t i = 0; i < cols.size(); ++i) {
+      if (cols[i] == name) return i;
+    }
+    throw DataError(path, "no column " + name);
+  };
+  const size_t it = col("t_s"), ie = col("east_m"), in_ = col("north_m"), iu = col("up_m");
+  std::vector<TrajectoryRow> rows;
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::stringstream ls(line);
+    std::string c;
+    while (std::getline(ls, c, ',')) f.push_back(c);
+    if (f.size() < cols.size()) continue;
+    rows.push_back({std::stod(f[it]), {std::stod(f[ie]), std::stod(f[in_]), std::stod(f[iu])}});
+  }
+  if (rows.size() < 2) throw DataError(path, "fewer than two trajectory rows");
+  return rows;
+}
+
+void RenderAlongScenario(const std::string& scenario_path, const std::string& times_text,
+                         const std::string& camera_path, const std::string& out, uint64_t seed) {
+  if (times_text.empty()) throw UsageError("--times T1,T2,... is required with --scenario");
+  const std::vector<double> times = ParseNumbers(times_text, "--times", 0);
+  const ScenarioConfig scenario = LoadScenarioFile(scenario_path);
+  const CameraConfig cfg = LoadCameraConfigFile(camera_path);
+  const std::filesystem::path dir(out);
+  // The trajectory: fly the scenario (its run folder goes to DIR/run).
+  spdlog::info("render: flying {} for its trajectory (into {})", scenario_path,
+               (dir / "run").string());
+  RunScenario(scenario, dir / "run");
+  const std::vector<TrajectoryRow> traj = ReadTrajectory(dir / "run" / "trajectory.csv");
+  const std::unique_ptr<TerrainStack> terrain = MakeTerrainStack(scenario.terrain);
+  const LandingFrame L(scenario.site_lat_rad, scenario.site_lon_rad);
+  std::unique_ptr<SceneRenderer> renderer;
+  try {
+    renderer = MakeCameraRenderer(cfg, *terrain, L, nullptr, nullptr);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(camera_path, 0, "mesh", e.what());
+  }
+  const Camera camera(cfg, std::move(renderer), *terrain, L);
+  const RngStreams streams(seed, scenario.run_index);
+  int written = 0;
+  for (size_t k = 0; k < times.size(); ++k) {
+    const double t = times[k];
+    if (t < traj.front().t_s || t > traj.back().t_s) {
+      throw UsageError(fmt::format("--times: {} s is outside the trajectory [{}, {}] s", t,
+                                   traj.front().t_s, traj.back().t_s));
+    }
+    size_t j = 1;
+    while (j + 1 < traj.size() && traj[j].t_s < t) ++j;
+    const double a = (t - traj[j - 1].t_s) / std::max(traj[j].t_s - traj[j - 1].t_s, 1e-9);
+    const Eigen::Vector3d p_L = (1 - a) * traj[j - 1].p_L + a * traj[j].p_L;
+    // Nadir view at the vehicle, turned by the camera's mounting angles.
+    const Eigen::Vector3d& rpy = cfg.mounting.rpy_rad;
+    const Pose X_MC = L.X_ML() * MakeViewPoseInL(p_L, rpy[0], rpy[1], rpy[2]);
+    const Eigen::Vector3d to_sun_M =
+        CalcSunDirectionFromAzEl(L, 90.0 * kDegToRad, 20.0 * kDegToRad);
+    Rng rng = streams.Stream(fmt::format("{}_{}", cfg.name, k));
+    const CameraFrame f = camera.CalcFrame(X_MC, to_sun_M, SimTime::FromSeconds(t), &rng);
+    const CameraFramePaths paths = SequenceFramePaths(dir, cfg.name, static_cast<int>(k), f.bits);
+    if (f.valid) {
+      WriteCameraFrame(camera, f, paths);
+      ++written;
+    } else {
+      WriteFileAtomically(paths.sidecar, camera.CalcSidecarJson(f));  // the flag, no image
+      spdlog::warn("render: frame {} at t = {} s not written: {}", k, t, f.flag);
+    }
+    // Progress bar on stderr.
+    const int width = 30, done = static_cast<int>(width * (k + 1) / times.size());
+    std::fprintf(stderr, "\r[%s%s] %zu/%zu frames", std::string(done, '#').c_str(),
+                 std::string(width - done, '.').c_str(), k + 1, times.size());
+    std::fflush(stderr);
+  }
+  std::fprintf(stderr, "\n");
+  spdlog::info("render: {} of {} frames written to {}", written, times.size(), out);
+}
+
+}  // namespace
+
+void AddRenderCommand(CLI::App& app) {
+  auto args = std::make_shared<RenderArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "render", "Render camera frames (headless EGL) of a DEM from a pose, or along a scenario");
+  cmd->add_option("--dem", args->dem, "DEM (GeoTIFF, PDS, ISIS3) to render")->check(CLI::ExistingFile);
+  cmd->add_option("--site", args->site, "Landing-frame origin LAT,LON [deg] (default: DEM centre)");
+  cmd->add_option("--pose", args->pose,
+                  "Camera pose X_LC \"x y z roll pitch yaw\" (m ENU, deg; zeros look straight down, "
+                  "image x East)");
+  cmd->add_option("--camera", args->camera, "Camera YAML")->capture_default_str();
+  cmd->add_option("--sun-az", args->sun_az_deg, "Sun azimuth [deg from North toward East]")
+      ->capture_default_str();
+  cmd->add_option("--sun-el", args->sun_el_deg, "Sun elevation [deg]")->capture_default_str();
+  cmd->add_option("--seed", args->seed, "Noise seed")->capture_default_str();
+  cmd->add_option("--time-s", args->time_s, "Time stamp of the frame [s]")->capture_default_str();
+  cmd->add_option("--scenario", args->scenario, "Scenario YAML (batch along its trajectory)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--times", args->times, "Frame times [s since the epoch], comma separated");
+  cmd->add_option("--out", args->out, "Output folder")->required();
+  cmd->callback([args] {
+    if (!args->scenario.empty()) {
+      if (!args->dem.empty()) throw UsageError("give either --dem or --scenario, not both");
+      RenderAlongScenario(args->scenario, args->times, args->camera, args->out, args->seed);
+      return;
+    }
+    if (args->dem.empty()) throw UsageError("give --dem DEM (single frame) or --scenario S --times");
+    RenderSingle(*args);
+  });
+}
+
 }  // namespace trnsim::apps
