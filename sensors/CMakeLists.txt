@@ -7,6 +7,11 @@ set(TRNSIM_SENSORS_DESCENT_SOURCES
 )
 # --- laser altimeter, flash LIDAR (lidar area) ---
 set(TRNSIM_SENSORS_LIDAR_SOURCES
+  lidar_common.cpp
+  flash_lidar.cpp
+  laser_altimeter.cpp
+  doppler_lidar.cpp
+  lidar_io.cpp
 )
 # --- camera (camera area) ---
 set(TRNSIM_SENSORS_CAMERA_SOURCES
@@ -20,3 +25,5 @@ trnsim_add_library(sensors
 target_link_libraries(trnsim_sensors PUBLIC trnsim::render trnsim::env trnsim::core)
 # --- camera (camera area): JSON sidecars ---
 target_link_libraries(trnsim_sensors PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
+# --- laser altimeter, flash LIDAR (lidar area): GDAL (TIFF/PNG) and JSON stay private ---
+target_link_libraries(trnsim_sensors PRIVATE GDAL::GDAL nlohmann_json::nlohmann_json)

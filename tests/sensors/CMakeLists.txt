@@ -4,5 +4,8 @@ trnsim_add_test(altimeter SOURCES altimeter_test.cpp LIBS trnsim::sensors)
 trnsim_add_test(velocimeter SOURCES velocimeter_test.cpp LIBS trnsim::sensors)
 trnsim_add_test(sensor_log SOURCES sensor_log_test.cpp LIBS trnsim::sensors)
 # --- laser altimeter, flash LIDAR (lidar area) ---
+trnsim_add_test(lidar_sensors
+  SOURCES flash_lidar_test.cpp lidar_io_test.cpp lidar_beams_test.cpp
+  LIBS trnsim::sensors)
 # --- camera (camera area) ---
 trnsim_add_test(camera SOURCES camera_test.cpp LIBS trnsim::sensors nlohmann_json::nlohmann_json)
