@@ -20,5 +20,8 @@ target_include_directories(trnsim PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_compile_definitions(trnsim PRIVATE TRNSIM_PLOT_PYTHON="${TRNSIM_PLOT_PYTHON}")
 target_link_libraries(trnsim PRIVATE trnsim::sensors trnsim::render)
 
+# --- run (descent area): trnsim run links the simulator ---
+target_link_libraries(trnsim PRIVATE trnsim::sim)
+
 # --- render (camera area): trnsim render links the camera, renderer and simulator ---
 target_link_libraries(trnsim PRIVATE trnsim::sensors trnsim::render trnsim::sim fmt::fmt)

@@ -1,1 +1,6 @@
-# guidance module: sources are added by its issue.
+# guidance: phase sequence names and the powered-descent guidance laws.
+trnsim_add_library(guidance
+  descent_guidance.cpp
+  phase.cpp
+)
+target_link_libraries(trnsim_guidance PUBLIC trnsim::env trnsim::core)

@@ -1,1 +1,15 @@
-# sim module: sources are added by its issue.
+# sim: vehicle, dynamics and integrator, scheduler and phase sequencer,
+# targeter, scenario runner and recorder.
+trnsim_add_library(sim
+  flight.cpp
+  integrator.cpp
+  run.cpp
+  scenario.cpp
+  scheduler.cpp
+  sensor_models.cpp
+  targeter.cpp
+  vehicle.cpp
+)
+target_link_libraries(trnsim_sim
+  PUBLIC trnsim::guidance trnsim::sensors trnsim::render trnsim::env trnsim::core
+  PRIVATE nlohmann_json::nlohmann_json)

@@ -1,1 +1,6 @@
-# tests for sim/ (added by its issue)
+# tests for sim/ and guidance/ (descent area)
+trnsim_add_test(sim_integrator SOURCES integrator_test.cpp LIBS trnsim::sim)
+trnsim_add_test(sim_vehicle SOURCES vehicle_test.cpp LIBS trnsim::sim)
+trnsim_add_test(sim_guidance SOURCES guidance_test.cpp LIBS trnsim::guidance)
+trnsim_add_test(sim_descent SOURCES descent_test.cpp LIBS trnsim::sim)
+trnsim_add_test(sim_run_cli SOURCES run_cli_test.cpp LIBS trnsim::sim nlohmann_json::nlohmann_json)

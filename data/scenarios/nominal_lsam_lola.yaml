@@ -1,0 +1,27 @@
+# Nominal LSAM descent on real data: LP165P gravity (165x165) and the LOLA
+# LDEM_4 global DEM (0.25 deg). The paths point at the repository's sibling
+# ../shared/data/moon/ (relative to this file: ../../../shared/...); a clear
+# error names the missing file when it is absent.
+name: nominal_lsam_lola
+seed: 1
+perfect_nav: true
+vehicle: ../vehicles/lsam.yaml
+site: {lat_deg: 0.0, lon_deg: 23.5}
+gravity: {model: ../../../shared/data/moon/LP165P.cof, degree: 165, targeting_degree: 8}
+terrain:
+  base: ../../../shared/data/moon/LDEM_4.LBL
+orbit: {altitude_m: 100000, initial_phase_deg: 240}
+deorbit: {burn: impulsive, delta_v_mps: 18}
+pdi: {altitude_m: 19300}
+guidance:
+  rate_hz: 10
+  approach: {gate_height_m: 1200, gate_range_m: 2000, duration_s: 60, azimuth_deg: 90}
+  vertical_descent: {start_height_m: 97, deceleration_mps2: 0.1, touchdown_speed_mps: 0.8}
+targeting:
+  periapsis_altitude_m: 19000
+  ignition_throttle: 0.95
+  peak_throttle: 0.99
+sensors:
+  altimeter: {rate_hz: 5}
+  velocimeter: {rate_hz: 5}
+output: {rate_hz: 1, terrain_map_half_width_m: 15000, terrain_map_points: 61}

@@ -1,0 +1,220 @@
+#pragma once
+// One simulated flight from the initial orbit to touchdown: 3DOF dynamics in
+// the rotating Moon-fixed frame M, the phase sequencer and the multi-rate
+// scheduler (the "flight software interface" of DESIGN.md).
+//
+// Dynamics (in M, rotating at w = [0, 0, 2.661699e-6] rad/s about +z):
+//   dp/dt = v
+//   dv/dt = g(p) + (T / m) u - 2 w x v - w x (w x p)     (gravity, thrust, Coriolis, centrifugal)
+//   dm/dt = -T / (Isp g0)
+//   d(dV)/dt = T / m                                      (accumulated thrust delta-V)
+// with the thrust T and its unit direction u held constant between guidance
+// updates (zero-order hold). Integration: adaptive Dormand-Prince RK45
+// (sim/integrator.h); segments end exactly at the scheduler's ticks; events
+// are roots of the state (never a step past a threshold):
+//   deorbit (a time), deorbit_cutoff (finite burn: accumulated dV reached),
+//   pdi (altitude descending through pdi_altitude_m), approach (height above
+//   the site descending through the gate height), vertical_descent (height
+//   above the site through the vertical-descent start height), touchdown
+//   (height above terrain through 0), propellant_depleted (mass down to the
+//   dry mass), plus periapsis (radial velocity through 0, ends the descent
+//   coast when PDI never came: outcome "no_pdi").
+// Scheduling: guidance runs at guidance.rate_hz in the powered phases;
+// scheduled models (sim/scheduler.h) at their own periods; the trajectory is
+// recorded at output_rate_hz (from the dense output in the coast phases, so
+// that coasts keep their long steps) and at every event. All tick times are
+// integer microseconds (SimTime) since the epoch.
+
+#include <Eigen/Core>
+
+#include <functional>
+#include <limits>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "env/gravity.h"
+#include "env/moon.h"
+#include "env/terrain.h"
+#include "guidance/descent_guidance.h"
+#include "guidance/phase.h"
+#include "render/ray_caster.h"
+#include "sim/integrator.h"
+#include "sim/scheduler.h"
+#include "sim/vehicle.h"
+
+namespace trnsim {
+
+enum class Outcome {
+  kLanded,            ///< touchdown within the touchdown limits
+  kCrashed,           ///< touchdown (or terrain impact) faster than the limits
+  kOutOfPropellant,   ///< tanks empty before touchdown
+  kNoPdi,             ///< periapsis passed without reaching the PDI altitude
+  kGateMissed,        ///< a phase's end never came (time-to-go long overdue)
+  kTargetingFailed,   ///< the targeter could not meet the gates (no flight)
+  kTimeout,           ///< max_flight_time_s reached
+  kStopped,           ///< stopped on request after a phase (targeting runs)
+};
+std::string OutcomeToString(Outcome outcome);
+Outcome StringToOutcome(std::string_view name);
+
+/// How the de-orbit burn is flown.
+enum class BurnModel { kImpulsive, kFinite };
+std::string BurnModelToString(BurnModel model);
+BurnModel StringToBurnModel(std::string_view name);
+
+/// The initial circular orbit, oriented so that its ground track passes over
+/// the site (azimuth = the approach azimuth) at the estimated arrival time.
+struct OrbitConfig {
+  double altitude_m = 100000.0;    ///< above the equatorial radius
+  double initial_phase_rad = 4.1887902047863905;  ///< orbit angle of the start before the site (240 deg)
+  double arrival_time_s = -1.0;    ///< time the orbit plane is aligned for; < 0: estimated
+};
+
+/// The parameters the targeter solves.
+struct FlightPlan {
+  double deorbit_time_s = 1000.0;
+  double deorbit_delta_v_mps = 18.0;
+  double braking_duration_s = 400.0;
+};
+
+struct FlightOptions {
+  double pdi_altitude_m = 19300.0;
+  BurnModel burn_model = BurnModel::kImpulsive;
+  double output_rate_hz = 1.0;
+  double max_flight_time_s = 30000.0;
+  /// Stop when the propellant is used up (targeting runs ignore the tanks).
+  bool limit_propellant = true;
+  /// Stop after this phase has ended (kLanded: fly to the end).
+  FlightPhase stop_after = FlightPhase::kLanded;
+  /// Also propagate a coasting copy from PDI to periapsis (targeting).
+  bool measure_periapsis = false;
+  /// Touchdown faster than these is a crash.
+  double max_touchdown_vertical_speed_mps = 3.0;
+  double max_touchdown_horizontal_speed_mps = 1.5;
+  /// A phase whose time-to-go is this long overdue is a missed gate.
+  double max_overdue_s = 60.0;
+  Rk45Options coast_integrator{};
+  Rk45Options powered_integrator{};
+};
+
+/// A state at an event or output time.
+struct FlightSample {
+  double t_s = 0.0;
+  FlightPhase phase = FlightPhase::kOrbit;
+  SimState y = SimState::Zero();
+  double thrust_n = 0.0;
+  double throttle = 0.0;
+};
+
+struct EventRecord {
+  std::string name;
+  double t_s = 0.0;
+  double altitude_m = 0.0;  ///< geodetic, above the ellipsoid
+  double height_m = 0.0;    ///< above the terrain below
+  double speed_mps = 0.0;   ///< relative to M
+  double mass_kg = 0.0;
+  double dv_mps = 0.0;      ///< accumulated thrust delta-V
+  Eigen::Vector3d p_L = Eigen::Vector3d::Zero();
+  Eigen::Vector3d v_L = Eigen::Vector3d::Zero();
+};
+
+struct PhaseStats {
+  FlightPhase phase = FlightPhase::kOrbit;
+  double start_s = 0.0;
+  double end_s = 0.0;
+  double delta_v_mps = 0.0;
+  double propellant_kg = 0.0;
+  double max_throttle_demand = 0.0;
+  double min_throttle_demand = std::numeric_limits<double>::infinity();
+  double first_throttle_demand = std::numeric_limits<double>::quiet_NaN();
+  /// Time of the largest demand since the phase start [s], and the smallest
+  /// demand before it (a sag before the peak marks the inefficient braking
+  /// branch, sim/targeter.h).
+  double max_throttle_demand_after_s = 0.0;
+  double min_throttle_demand_before_peak = std::numeric_limits<double>::infinity();
+};
+
+struct FlightResult {
+  Outcome outcome = Outcome::kTimeout;
+  std::string reason;
+  std::vector<EventRecord> events;
+  std::vector<PhaseStats> phases;
+  double periapsis_altitude_m = std::numeric_limits<double>::quiet_NaN();
+  double periapsis_time_s = std::numeric_limits<double>::quiet_NaN();
+  /// Errors at the approach gate (braking target) and at the vertical-descent
+  /// point (approach target): vehicle minus target, in L.
+  Eigen::Vector3d gate_position_error_L = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  Eigen::Vector3d gate_velocity_error_L = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  Eigen::Vector3d vd_position_error_L = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  Eigen::Vector3d vd_velocity_error_L = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  /// Throttle the braking guidance demands at PDI (also when the flight
+  /// stops after the descent coast).
+  double pdi_throttle_demand = std::numeric_limits<double>::quiet_NaN();
+  /// State right after the de-orbit burn (cut-off for a finite burn).
+  FlightSample post_deorbit;
+  FlightSample final_state;
+  long steps = 0;
+  long evaluations = 0;
+
+  const EventRecord* FindEvent(std::string_view name) const;
+  const PhaseStats* FindPhase(FlightPhase phase) const;
+};
+
+/// The world and vehicle a flight runs in. All references must outlive the
+/// simulator.
+struct FlightWorld {
+  const GravityModel* gravity = nullptr;          ///< truth gravity
+  const GravityModel* guidance_gravity = nullptr; ///< onboard model (often the same)
+  const TerrainSource* terrain = nullptr;         ///< truth terrain (touchdown, height)
+  const RayCaster* ray_caster = nullptr;          ///< for scheduled models (may be null without models)
+  const LandingFrame* landing_frame = nullptr;
+  double site_height_m = 0.0;                     ///< terrain height of the site
+  const VehicleConfig* vehicle = nullptr;
+};
+
+/// The right-hand side of the 3DOF equations above for thrust thrust_n [N]
+/// along the unit vector u_M and mass flow mass_flow_kgps [kg/s].
+SimState CalcStateDerivative(const GravityModel& gravity, const SimState& y, double thrust_n,
+                             const Eigen::Vector3d& u_M, double mass_flow_kgps);
+
+/// Initial state (p, v in M, mass, dV = 0) of the orbit for the world's site.
+SimState CalcInitialState(const OrbitConfig& orbit, const LandingFrame& L, double azimuth_rad,
+                          double mass_kg, double gm);
+
+class FlightSimulator {
+ public:
+  FlightSimulator(const FlightWorld& world, const OrbitConfig& orbit,
+                  const DescentGuidanceConfig& guidance, const FlightOptions& options);
+
+  /// Models to tick (not owned; may be empty).
+  void set_models(std::vector<ScheduledModel*> models) { models_ = std::move(models); }
+  /// Called at every output time and every event (in time order).
+  void set_recorder(std::function<void(const FlightSample&)> recorder) { recorder_ = std::move(recorder); }
+  /// Called about every `period_s` of wall time with the sim time (progress line).
+  void set_progress(std::function<void(double t_s, FlightPhase phase)> progress) {
+    progress_ = std::move(progress);
+  }
+
+  /// Flies `plan`. Never throws for a flight that goes wrong: the outcome says so.
+  FlightResult Fly(const FlightPlan& plan);
+
+  const DescentGuidanceConfig& guidance_config() const { return guidance_config_; }
+  const FlightOptions& options() const { return options_; }
+  /// Changes where the flight stops (the targeter's cheaper coast-only runs).
+  void set_stop_after(FlightPhase phase) { options_.stop_after = phase; }
+  const SimState& initial_state() const { return y0_; }
+
+ private:
+  FlightWorld world_;
+  OrbitConfig orbit_;
+  DescentGuidanceConfig guidance_config_;
+  FlightOptions options_;
+  SimState y0_;
+  std::vector<ScheduledModel*> models_;
+  std::function<void(const FlightSample&)> recorder_;
+  std::function<void(double, FlightPhase)> progress_;
+};
+
+}  // namespace trnsim

@@ -1,0 +1,325 @@
+#include "sim/run.h"
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <sstream>
+
+#include "core/errors.h"
+#include "core/log.h"
+#include "core/output.h"
+#include "env/gravity.h"
+#include "render/ray_march.h"
+#include "render/terrain_map.h"
+#include "sim/scheduler.h"
+
+namespace trnsim {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Seconds(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+// JSON numbers: non-finite values become null.
+nlohmann::json Num(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
+nlohmann::json Vec(const Eigen::Vector3d& v) { return nlohmann::json::array({Num(v.x()), Num(v.y()), Num(v.z())}); }
+
+nlohmann::json EventJson(const EventRecord& e) {
+  return {{"name", e.name},          {"time_s", Num(e.t_s)},       {"altitude_m", Num(e.altitude_m)},
+          {"height_m", Num(e.height_m)}, {"speed_mps", Num(e.speed_mps)}, {"mass_kg", Num(e.mass_kg)},
+          {"delta_v_mps", Num(e.dv_mps)}, {"position_L_m", Vec(e.p_L)},  {"velocity_L_mps", Vec(e.v_L)}};
+}
+
+nlohmann::json PlanJson(const FlightPlan& p) {
+  return {{"deorbit_time_s", Num(p.deorbit_time_s)},
+          {"deorbit_delta_v_mps", Num(p.deorbit_delta_v_mps)},
+          {"braking_duration_s", Num(p.braking_duration_s)}};
+}
+
+// Streams trajectory rows.
+class TrajectoryWriter {
+ public:
+  TrajectoryWriter(const std::filesystem::path& path, const LandingFrame& L, const TerrainSource& terrain)
+      : file_(path), L_(L), terrain_(terrain) {
+    file_.stream() << "t_s,phase,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,east_m,north_m,up_m,lat_deg,lon_deg,"
+                      "altitude_m,height_m,speed_mps,mass_kg,thrust_n,throttle\n";
+  }
+  void Append(const FlightSample& s) {
+    const Eigen::Vector3d p = s.y.head<3>();
+    const Eigen::Vector3d v = s.y.segment<3>(3);
+    const Eigen::Vector3d pl = L_.ToL(p);
+    const Geodetic g = Ellipsoid::Moon().CalcGeodetic(p);
+    const double h = g.alt_m - terrain_.CalcHeight(g.lat_rad, g.lon_rad);
+    file_.stream() << fmt::format(
+        "{:.6f},{},{:.4f},{:.4f},{:.4f},{:.6f},{:.6f},{:.6f},{:.4f},{:.4f},{:.4f},{:.9f},{:.9f},{:.4f},{:.4f},"
+        "{:.6f},{:.4f},{:.3f},{:.6f}\n",
+        s.t_s, FlightPhaseToString(s.phase), p.x(), p.y(), p.z(), v.x(), v.y(), v.z(), pl.x(), pl.y(),
+        pl.z(), g.lat_rad * kRadToDeg, g.lon_rad * kRadToDeg, g.alt_m, h, v.norm(), s.y[6], s.thrust_n,
+        s.throttle);
+    ++rows_;
+  }
+  void Commit() { file_.Commit(); }
+  long rows() const { return rows_; }
+
+ private:
+  AtomicOutputFile file_;
+  const LandingFrame& L_;
+  const TerrainSource& terrain_;
+  long rows_ = 0;
+};
+
+nlohmann::json TargetingJson(const TargetingResult& t) {
+  nlohmann::json j;
+  j["converged"] = t.success;
+  j["message"] = t.message;
+  j["iterations"] = static_cast<int>(t.iterations.empty() ? 0 : t.iterations.size() - 1);
+  j["flights"] = t.flights;
+  j["plan"] = PlanJson(t.plan);
+  j["gate_position_error_m"] = Num(t.gate_run.gate_position_error_L.norm());
+  j["gate_velocity_error_mps"] = Num(t.gate_run.gate_velocity_error_L.norm());
+  j["periapsis_altitude_m"] = Num(t.gate_run.periapsis_altitude_m);
+  nlohmann::json its = nlohmann::json::array();
+  for (const auto& it : t.iterations) {
+    nlohmann::json r = nlohmann::json::array();
+    for (double x : it.residuals) r.push_back(Num(x));
+    its.push_back({{"iteration", it.iteration}, {"plan", PlanJson(it.plan)}, {"residuals", r},
+                   {"norm", Num(it.norm)}});
+  }
+  j["history"] = its;
+  if (t.optimized) {
+    j["optimizer"] = {{"nominal_plan", PlanJson(t.nominal_plan)},
+                      {"nominal_propellant_to_gate_kg", Num(t.nominal_propellant_to_gate_kg)},
+                      {"optimized_propellant_to_gate_kg", Num(t.propellant_to_gate_kg)},
+                      {"saving_kg", Num(t.nominal_propellant_to_gate_kg - t.propellant_to_gate_kg)},
+                      {"ignition_throttle", Num(t.optimized_ignition_throttle)},
+                      {"peak_throttle", Num(t.optimized_peak_throttle)}};
+  }
+  return j;
+}
+
+}  // namespace
+
+RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& out_dir,
+                       const RunOptions& options) {
+  const auto t_start = Clock::now();
+  std::filesystem::create_directories(out_dir);
+  const std::filesystem::path log_partial = out_dir / "run.log.partial";
+  SetLogFile(log_partial);
+  struct LogCloser {
+    std::filesystem::path partial, final_path;
+    ~LogCloser() {
+      CloseLogFile();
+      std::error_code ec;
+      std::filesystem::rename(partial, final_path, ec);
+    }
+  } closer{log_partial, out_dir / "run.log"};
+
+  spdlog::info("scenario {} ({}), vehicle {}, site ({:.4f}, {:.4f}) deg", sc.name, sc.source, sc.vehicle.name,
+               sc.site_lat_rad * kRadToDeg, sc.site_lon_rad * kRadToDeg);
+  WriteFileAtomically(out_dir / "config.resolved.yaml", FormatResolvedScenario(sc));
+
+  // --- world ---
+  const std::unique_ptr<GravityModel> gravity = MakeGravityModel(sc.gravity.spec, sc.gravity.degree);
+  std::unique_ptr<GravityModel> targeting_gravity;
+  if (gravity->degree() > sc.gravity.targeting_degree) {
+    targeting_gravity = MakeGravityModel(sc.gravity.spec, sc.gravity.targeting_degree);
+  }
+  spdlog::info("gravity: {}{}", gravity->description(),
+               targeting_gravity ? " (targeter: " + targeting_gravity->description() + ")" : "");
+  const auto t_terrain = Clock::now();
+  const std::unique_ptr<TerrainStack> terrain = MakeTerrainStack(sc.terrain);
+  spdlog::info("terrain: {} ({:.2f} s)", terrain->description(), Seconds(t_terrain, Clock::now()));
+  if (!terrain->Covers(sc.site_lat_rad, sc.site_lon_rad) ||
+      !std::isfinite(terrain->CalcHeight(sc.site_lat_rad, sc.site_lon_rad))) {
+    throw ConfigError(sc.source, 0, "site", "the site lies outside the terrain's coverage");
+  }
+  const LandingFrame L(sc.site_lat_rad, sc.site_lon_rad);
+  const double site_h = terrain->CalcHeight(sc.site_lat_rad, sc.site_lon_rad);
+  spdlog::info("site terrain height {:.2f} m", site_h);
+  const TerrainRayMarcher ray_caster(*terrain);
+
+  FlightWorld world;
+  world.gravity = gravity.get();
+  world.terrain = terrain.get();
+  world.ray_caster = &ray_caster;
+  world.landing_frame = &L;
+  world.site_height_m = site_h;
+  world.vehicle = &sc.vehicle;
+
+  RunSummary summary;
+  nlohmann::json js;
+  js["scenario"] = sc.name;
+  js["vehicle"] = sc.vehicle.name;
+  js["gravity"] = gravity->description();
+  js["terrain"] = terrain->description();
+  js["site"] = {{"lat_deg", sc.site_lat_rad * kRadToDeg}, {"lon_deg", sc.site_lon_rad * kRadToDeg},
+                {"terrain_height_m", site_h}};
+
+  // --- targeting ---
+  const auto t_target = Clock::now();
+  {
+    FlightWorld tw = world;
+    if (targeting_gravity) tw.gravity = tw.guidance_gravity = targeting_gravity.get();
+    FlightOptions topt = sc.flight;
+    topt.stop_after = FlightPhase::kBraking;
+    topt.measure_periapsis = true;
+    topt.limit_propellant = false;
+    FlightSimulator tsim(tw, sc.orbit, sc.guidance, topt);
+    FlightPlan guess = CalcInitialGuess(tsim, sc.targeting, sc.vehicle, sc.flight.pdi_altitude_m,
+                                        gravity->gm(), sc.orbit.initial_phase_rad,
+                                        sc.guidance.approach.gate_range_m);
+    guess.deorbit_delta_v_mps = sc.targeting.solve_delta_v ? guess.deorbit_delta_v_mps : sc.deorbit_delta_v_mps;
+    if (!sc.targeting.solve_delta_v) guess.deorbit_delta_v_mps = sc.deorbit_delta_v_mps;
+    spdlog::info("targeting: first guess deorbit t={:.1f} s dV={:.3f} m/s braking {:.1f} s",
+                 guess.deorbit_time_s, guess.deorbit_delta_v_mps, guess.braking_duration_s);
+    summary.targeting = SolveFlightPlan(tsim, sc.targeting, guess, [](const std::string& s) { spdlog::info("{}", s); });
+    if (summary.targeting.success && targeting_gravity) {
+      // Polish on the full field (warm start: a few iterations).
+      FlightWorld fw = world;
+      FlightSimulator fsim(fw, sc.orbit, sc.guidance, topt);
+      TargetingConfig tc = sc.targeting;
+      tc.optimize_propellant = false;
+      const TargetingResult polished =
+          SolveFlightPlan(fsim, tc, summary.targeting.plan, [](const std::string& s) { spdlog::info("{} [full field]", s); });
+      TargetingResult merged = summary.targeting;
+      merged.success = polished.success;
+      merged.message = polished.message + " (after the full-field polish)";
+      merged.plan = polished.plan;
+      merged.gate_run = polished.gate_run;
+      merged.flights += polished.flights;
+      for (auto it : polished.iterations) {
+        it.note = "full field";
+        merged.iterations.push_back(it);
+      }
+      summary.targeting = merged;
+    }
+  }
+  summary.targeting_wall_time_s = Seconds(t_target, Clock::now());
+  spdlog::info("targeting: {} ({:.2f} s wall)", summary.targeting.message, summary.targeting_wall_time_s);
+  js["targeting"] = TargetingJson(summary.targeting);
+  if (!summary.targeting.success) {
+    js["outcome"] = OutcomeToString(Outcome::kTargetingFailed);
+    js["reason"] = summary.targeting.message;
+    WriteFileAtomically(out_dir / "summary.json", js.dump(2) + "\n");
+    summary.flight.outcome = Outcome::kTargetingFailed;
+    throw ConfigError(sc.source, 0, "targeting", "the gates cannot be met: " + summary.targeting.message);
+  }
+
+  // --- sensors ---
+  const RngStreams streams(sc.seed, sc.run_index);
+  std::vector<std::unique_ptr<ScheduledModel>> models;
+  if (sc.sensors) {
+    ModelBuildContext ctx;
+    ctx.streams = &streams;
+    models = MakeDefaultModelRegistry().MakeModels(*sc.sensors, ctx);
+  }
+  std::vector<ScheduledModel*> model_ptrs;
+  for (auto& m : models) model_ptrs.push_back(m.get());
+
+  // --- the flight ---
+  const auto t_flight = Clock::now();
+  FlightOptions fo = sc.flight;
+  fo.measure_periapsis = true;
+  FlightSimulator sim(world, sc.orbit, sc.guidance, fo);
+  sim.set_models(model_ptrs);
+  TrajectoryWriter traj(out_dir / "trajectory.csv", L, *terrain);
+  sim.set_recorder([&](const FlightSample& s) { traj.Append(s); });
+  auto last_progress = Clock::now();
+  if (options.progress_period_s > 0) {
+    sim.set_progress([&](double t, FlightPhase phase) {
+      const auto now = Clock::now();
+      if (Seconds(last_progress, now) >= options.progress_period_s) {
+        last_progress = now;
+        spdlog::info("flying: t = {:.0f} s, phase {}", t, FlightPhaseToString(phase));
+      }
+    });
+  }
+  summary.flight = sim.Fly(summary.targeting.plan);
+  summary.flight_wall_time_s = Seconds(t_flight, Clock::now());
+  const FlightResult& fr = summary.flight;
+  traj.Commit();
+  for (auto& m : models) m->Finish(out_dir);
+  WriteTerrainMap(*terrain, L, sc.output.terrain_map_half_width_m, sc.output.terrain_map_points,
+                  out_dir / "terrain_map.csv");
+
+  // --- summaries ---
+  nlohmann::json events = nlohmann::json::array();
+  for (const auto& e : fr.events) events.push_back(EventJson(e));
+  WriteFileAtomically(out_dir / "events.json", nlohmann::json({{"events", events}}).dump(2) + "\n");
+
+  js["outcome"] = OutcomeToString(fr.outcome);
+  js["reason"] = fr.reason;
+  js["events"] = events;
+  const EventRecord* td = fr.FindEvent("touchdown");
+  if (td) {
+    const Eigen::Vector3d v_L = td->v_L;
+    js["touchdown"] = {{"time_s", Num(td->t_s)},
+                       {"position_error_m", Num(td->p_L.head<2>().norm())},
+                       {"position_L_m", Vec(td->p_L)},
+                       {"vertical_speed_mps", Num(std::abs(v_L.z()))},
+                       {"horizontal_speed_mps", Num(v_L.head<2>().norm())}};
+  } else {
+    js["touchdown"] = nullptr;
+  }
+  const double m_end = fr.final_state.y[6];
+  js["landed_mass_kg"] = td ? Num(m_end) : nlohmann::json(nullptr);
+  js["final_mass_kg"] = Num(m_end);
+  js["propellant_used_kg"] = Num(sc.vehicle.mass_kg - m_end);
+  js["propellant_remaining_kg"] = Num(m_end - sc.vehicle.dry_mass_kg());
+  nlohmann::json phases = nlohmann::json::object();
+  double dv_total = 0.0;
+  for (const auto& p : fr.phases) {
+    phases[FlightPhaseToString(p.phase)] = {{"start_s", Num(p.start_s)},
+                                            {"end_s", Num(p.end_s)},
+                                            {"delta_v_mps", Num(p.delta_v_mps)},
+                                            {"propellant_kg", Num(p.propellant_kg)},
+                                            {"max_throttle_demand", Num(p.max_throttle_demand)}};
+    dv_total += p.delta_v_mps;
+  }
+  js["phases"] = phases;
+  js["delta_v_total_mps"] = Num(dv_total);
+  {
+    // Two-body prediction from the post-burn state (inertial elements).
+    const Eigen::Vector3d p = fr.post_deorbit.y.head<3>();
+    const Eigen::Vector3d v_I = fr.post_deorbit.y.segment<3>(3) + MoonAngularVelocity().cross(p);
+    const double mu = gravity->gm();
+    const double energy = 0.5 * v_I.squaredNorm() - mu / p.norm();
+    const double a = -mu / (2.0 * energy);
+    const double e = (((v_I.squaredNorm() - mu / p.norm()) * p - p.dot(v_I) * v_I) / mu).norm();
+    js["periapsis"] = {{"altitude_m", Num(fr.periapsis_altitude_m)},
+                       {"time_s", Num(fr.periapsis_time_s)},
+                       {"kepler_radius_m", Num(a * (1.0 - e))},
+                       {"kepler_altitude_above_equatorial_radius_m", Num(a * (1.0 - e) - Ellipsoid::Moon().a())}};
+  }
+  js["gate_errors"] = {{"approach_position_m", Num(fr.gate_position_error_L.norm())},
+                       {"approach_velocity_mps", Num(fr.gate_velocity_error_L.norm())},
+                       {"vertical_descent_position_m", Num(fr.vd_position_error_L.norm())},
+                       {"vertical_descent_velocity_mps", Num(fr.vd_velocity_error_L.norm())}};
+  js["reference"] = {{"landed_mass_kg", 27155.0}, {"descent_propellant_kg", 15129.0}};
+  if (td) {
+    js["reference"]["landed_mass_error_percent"] = Num(100.0 * (m_end - 27155.0) / 27155.0);
+  }
+  nlohmann::json sensors = nlohmann::json::object();
+  for (const auto& m : models) sensors[m->name()] = {{"samples", m->samples()}};
+  js["sensors"] = sensors;
+  WriteFileAtomically(out_dir / "summary.json", js.dump(2) + "\n");
+
+  summary.wall_time_s = Seconds(t_start, Clock::now());
+  const double t_end = fr.final_state.t_s;
+  spdlog::info("outcome {}: {} | t = {:.1f} s, mass {:.1f} kg, {} integrator steps", OutcomeToString(fr.outcome),
+               fr.reason, t_end, m_end, fr.steps);
+  if (td) {
+    spdlog::info("touchdown: position error {:.3f} m, vertical {:.3f} m/s, horizontal {:.3f} m/s",
+                 td->p_L.head<2>().norm(), std::abs(td->v_L.z()), td->v_L.head<2>().norm());
+  }
+  spdlog::info("wall time {:.2f} s (targeting {:.2f} s, flight {:.2f} s: {:.0f}x real time)", summary.wall_time_s,
+               summary.targeting_wall_time_s, summary.flight_wall_time_s,
+               t_end / std::max(summary.flight_wall_time_s, 1e-9));
+  return summary;
+}
+
+}  // namespace trnsim

@@ -1,0 +1,310 @@
+#include "sim/scenario.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+
+#include "core/errors.h"
+#include "core/output.h"
+
+namespace trnsim {
+namespace {
+
+constexpr const char* kEmbeddedNominal = R"YAML(# Embedded nominal LSAM descent (trnsim run with no scenario).
+name: nominal_lsam_embedded
+seed: 1
+perfect_nav: true
+vehicle:
+  name: LSAM
+  mass_kg: 42284
+  propellant_kg: 17399
+  main_engine: {count: 4, thrust_n: 66700, isp_s: 440, throttle_min: 0.10, throttle_max: 1.0}
+  rcs: {count: 16, thrust_n: 445, isp_s: 317}
+site: {lat_deg: 0.0, lon_deg: 23.5}
+gravity: {model: builtin}
+terrain:
+  base: ellipsoid
+  layers:
+    - procedural:
+        size_m: [24000, 24000]
+        resolution_m: 30
+        seed: 20261212
+        roughness: {rms_m: 2.0, reference_scale_m: 2000}
+orbit: {altitude_m: 100000, initial_phase_deg: 240}
+deorbit: {burn: impulsive, delta_v_mps: 18}
+pdi: {altitude_m: 19300}
+sensors:
+  altimeter: {rate_hz: 5}
+  velocimeter: {rate_hz: 5}
+output: {rate_hz: 1, terrain_map_half_width_m: 12000, terrain_map_points: 97}
+)YAML";
+
+}  // namespace
+
+const char* EmbeddedNominalScenarioYaml() { return kEmbeddedNominal; }
+
+ScenarioConfig LoadScenario(const ConfigNode& root) {
+  ScenarioConfig s;
+  s.source = root.file();
+  root.Read("name", &s.name);
+  root.Read("seed", &s.seed);
+  root.Read("run_index", &s.run_index);
+  root.Read("perfect_nav", &s.perfect_nav);
+  if (!s.perfect_nav) {
+    root.Fail("perfect_nav",
+              "perfect_nav: false needs the navigation filter (nav/), which is not built yet; "
+              "use perfect_nav: true");
+  }
+  // Vehicle: a path or an inline mapping.
+  root.Require("vehicle");
+  {
+    std::string dummy;
+    bool inline_map = false;
+    try {
+      root.Child("vehicle");
+      inline_map = true;
+    } catch (const ConfigError&) {
+      inline_map = false;
+    }
+    if (inline_map) {
+      s.vehicle = LoadVehicleConfig(root.Child("vehicle"));
+    } else {
+      root.ReadPath("vehicle", &s.vehicle_path);
+      if (!std::filesystem::exists(s.vehicle_path)) {
+        root.Fail("vehicle", "vehicle file " + s.vehicle_path.string() + " does not exist");
+      }
+      s.vehicle = LoadVehicleFile(s.vehicle_path);
+    }
+  }
+  // Site.
+  root.Require("site");
+  {
+    const ConfigNode site = root.Child("site");
+    site.ReadDegreesRequired("lat_deg", &s.site_lat_rad);
+    site.ReadDegreesRequired("lon_deg", &s.site_lon_rad);
+    site.CheckRange("lat_deg", s.site_lat_rad * kRadToDeg, -89.0, 89.0);
+    site.CheckRange("lon_deg", s.site_lon_rad * kRadToDeg, -360.0, 360.0);
+    site.Finish();
+    s.site_lon_rad = WrapLongitude(s.site_lon_rad);
+  }
+  // Gravity.
+  {
+    const ConfigNode g = root.Child("gravity");
+    std::string model = s.gravity.spec;
+    g.Read("model", &model);
+    if (model == "point-mass" || model == "builtin") {
+      s.gravity.spec = model;
+    } else {
+      std::filesystem::path p;
+      g.ReadPath("model", &p);
+      if (!std::filesystem::exists(p)) {
+        g.Fail("model", "gravity file " + p.string() +
+                            " does not exist (the real data lives in ../shared/data/moon beside the "
+                            "repository; see README)");
+      }
+      s.gravity.spec = p.string();
+    }
+    g.Read("degree", &s.gravity.degree);
+    g.Read("targeting_degree", &s.gravity.targeting_degree);
+    g.CheckRange("degree", s.gravity.degree, -1, 2000);
+    g.CheckRange("targeting_degree", s.gravity.targeting_degree, 0, 2000);
+    g.Finish();
+  }
+  // Terrain (the stack's own loader); procedural layers default to the site.
+  if (root.Has("terrain")) {
+    const ConfigNode t = root.Child("terrain");
+    std::vector<bool> own_site;
+    for (const ConfigNode& layer : t.Sequence("layers")) {
+      own_site.push_back(!layer.Has("procedural") || layer.Child("procedural").Has("site_lat_deg") ||
+                         layer.Child("procedural").Has("site_lon_deg"));
+    }
+    s.terrain = LoadTerrainStackConfig(t);
+    if (s.terrain.has_site) {
+      if (std::abs(s.terrain.site_lat_rad - s.site_lat_rad) > 1e-12 ||
+          std::abs(WrapLongitude(s.terrain.site_lon_rad - s.site_lon_rad)) > 1e-12) {
+        t.Fail("site", "terrain.site differs from the scenario's site (omit terrain.site)");
+      }
+    }
+    s.terrain.has_site = true;
+    s.terrain.site_lat_rad = s.site_lat_rad;
+    s.terrain.site_lon_rad = s.site_lon_rad;
+    for (size_t i = 0; i < s.terrain.layers.size() && i < own_site.size(); ++i) {
+      auto& l = s.terrain.layers[i];
+      if (l.kind == TerrainLayerConfig::Kind::kProcedural && !own_site[i]) {
+        l.procedural.site_lat_rad = s.site_lat_rad;
+        l.procedural.site_lon_rad = s.site_lon_rad;
+      }
+    }
+  } else {
+    root.MarkUsed("terrain");
+    s.terrain.has_site = true;
+    s.terrain.site_lat_rad = s.site_lat_rad;
+    s.terrain.site_lon_rad = s.site_lon_rad;
+  }
+  // Orbit and de-orbit.
+  {
+    const ConfigNode o = root.Child("orbit");
+    o.Read("altitude_m", &s.orbit.altitude_m);
+    o.ReadDegrees("initial_phase_deg", &s.orbit.initial_phase_rad);
+    o.CheckRange("altitude_m", s.orbit.altitude_m, 20000.0, 2000000.0);
+    o.CheckRange("initial_phase_deg", s.orbit.initial_phase_rad * kRadToDeg, 200.0, 720.0);
+    o.Finish();
+  }
+  {
+    const ConfigNode d = root.Child("deorbit");
+    std::string burn = BurnModelToString(s.flight.burn_model);
+    d.Read("burn", &burn);
+    try {
+      s.flight.burn_model = StringToBurnModel(burn);
+    } catch (const std::invalid_argument& e) {
+      d.Fail("burn", e.what());
+    }
+    d.Read("delta_v_mps", &s.deorbit_delta_v_mps);
+    d.CheckRange("delta_v_mps", s.deorbit_delta_v_mps, 0.0, 500.0, true);
+    d.Finish();
+  }
+  {
+    const ConfigNode p = root.Child("pdi");
+    p.Read("altitude_m", &s.flight.pdi_altitude_m);
+    p.CheckRange("altitude_m", s.flight.pdi_altitude_m, 2000.0, 100000.0);
+    p.Finish();
+  }
+  s.guidance = LoadDescentGuidanceConfig(root.Child("guidance"));
+  s.targeting = LoadTargetingConfig(root.Child("targeting"));
+  if (s.targeting.periapsis_altitude_m >= s.flight.pdi_altitude_m) {
+    root.Child("targeting").Fail("periapsis_altitude_m",
+                                 fmt::format("must be below the PDI altitude ({} m) so that PDI happens",
+                                             s.flight.pdi_altitude_m));
+  }
+  if (s.flight.pdi_altitude_m >= s.orbit.altitude_m) {
+    root.Child("pdi").Fail("altitude_m", "PDI altitude must be below the orbit altitude");
+  }
+  if (root.Has("sensors")) {
+    s.sensors = root.Child("sensors");
+  } else {
+    root.MarkUsed("sensors");
+  }
+  {
+    const ConfigNode o = root.Child("output");
+    o.Read("rate_hz", &s.output.rate_hz);
+    o.Read("terrain_map_half_width_m", &s.output.terrain_map_half_width_m);
+    o.Read("terrain_map_points", &s.output.terrain_map_points);
+    o.CheckRange("rate_hz", s.output.rate_hz, 0.001, 1000.0);
+    o.CheckPositive("terrain_map_half_width_m", s.output.terrain_map_half_width_m);
+    o.CheckRange("terrain_map_points", s.output.terrain_map_points, 2, 4001);
+    o.Finish();
+    s.flight.output_rate_hz = s.output.rate_hz;
+  }
+  {
+    const ConfigNode l = root.Child("limits");
+    l.Read("max_flight_time_s", &s.flight.max_flight_time_s);
+    l.Read("max_touchdown_vertical_speed_mps", &s.flight.max_touchdown_vertical_speed_mps);
+    l.Read("max_touchdown_horizontal_speed_mps", &s.flight.max_touchdown_horizontal_speed_mps);
+    l.CheckPositive("max_flight_time_s", s.flight.max_flight_time_s);
+    l.CheckPositive("max_touchdown_vertical_speed_mps", s.flight.max_touchdown_vertical_speed_mps);
+    l.CheckPositive("max_touchdown_horizontal_speed_mps", s.flight.max_touchdown_horizontal_speed_mps);
+    l.Finish();
+  }
+  root.Finish();
+  return s;
+}
+
+ScenarioConfig LoadScenarioFile(const std::filesystem::path& path) {
+  return LoadScenario(ConfigNode::LoadFile(path));
+}
+
+ScenarioConfig LoadEmbeddedNominalScenario() {
+  return LoadScenario(ConfigNode::LoadString(kEmbeddedNominal, "<embedded nominal scenario>", "."));
+}
+
+std::string FormatResolvedScenario(const ScenarioConfig& s) {
+  const auto& v = s.vehicle;
+  const auto& g = s.guidance;
+  const auto& t = s.targeting;
+  std::string out;
+  out += fmt::format("# Resolved configuration of {} (every value, defaults included)\n", s.source);
+  out += fmt::format("name: {}\nseed: {}\nrun_index: {}\nperfect_nav: {}\n", s.name, s.seed, s.run_index,
+                     s.perfect_nav ? "true" : "false");
+  out += fmt::format(
+      "vehicle:\n  name: {}\n  mass_kg: {}\n  propellant_kg: {}\n  main_engine: {{count: {}, thrust_n: {}, "
+      "isp_s: {}, throttle_min: {}, throttle_max: {}}}\n",
+      v.name, FormatDouble(v.mass_kg), FormatDouble(v.propellant_kg), v.main_engine.count,
+      FormatDouble(v.main_engine.thrust_n), FormatDouble(v.main_engine.isp_s),
+      FormatDouble(v.main_engine.throttle_min), FormatDouble(v.main_engine.throttle_max));
+  if (v.has_rcs) {
+    out += fmt::format("  rcs: {{count: {}, thrust_n: {}, isp_s: {}}}\n", v.rcs.count,
+                       FormatDouble(v.rcs.thrust_n), FormatDouble(v.rcs.isp_s));
+  }
+  out += fmt::format("site: {{lat_deg: {}, lon_deg: {}}}\n", FormatDouble(s.site_lat_rad * kRadToDeg),
+                     FormatDouble(s.site_lon_rad * kRadToDeg));
+  out += fmt::format("gravity: {{model: \"{}\", degree: {}, targeting_degree: {}}}\n", s.gravity.spec,
+                     s.gravity.degree, s.gravity.targeting_degree);
+  out += "terrain:\n";
+  out += std::string("  base: ") + (s.terrain.base ? "\"" + s.terrain.base->path.string() + "\"" : "ellipsoid") + "\n";
+  out += "  layers:\n";
+  for (const auto& l : s.terrain.layers) {
+    if (l.kind == TerrainLayerConfig::Kind::kProcedural) {
+      const auto& p = l.procedural;
+      out += fmt::format(
+          "    - procedural: {{site_lat_deg: {}, site_lon_deg: {}, size_m: [{}, {}], resolution_m: {}, "
+          "base_height_m: {}, seed: {}}}\n",
+          FormatDouble(p.site_lat_rad * kRadToDeg), FormatDouble(p.site_lon_rad * kRadToDeg),
+          FormatDouble(p.size_east_m), FormatDouble(p.size_north_m), FormatDouble(p.resolution_m),
+          FormatDouble(p.base_height_m), p.seed);
+    } else {
+      out += fmt::format("    - dem: \"{}\"\n", l.dem.path.string());
+    }
+  }
+  out += fmt::format("orbit: {{altitude_m: {}, initial_phase_deg: {}}}\n", FormatDouble(s.orbit.altitude_m),
+                     FormatDouble(s.orbit.initial_phase_rad * kRadToDeg));
+  out += fmt::format("deorbit: {{burn: {}, delta_v_mps: {}}}\n", BurnModelToString(s.flight.burn_model),
+                     FormatDouble(s.deorbit_delta_v_mps));
+  out += fmt::format("pdi: {{altitude_m: {}}}\n", FormatDouble(s.flight.pdi_altitude_m));
+  out += fmt::format("guidance:\n  rate_hz: {}\n  freeze_tgo_s: {}\n", FormatDouble(g.rate_hz),
+                     FormatDouble(g.freeze_tgo_s));
+  out += fmt::format(
+      "  approach: {{gate_height_m: {}, gate_range_m: {}, duration_s: {}, azimuth_deg: {}}}\n",
+      FormatDouble(g.approach.gate_height_m), FormatDouble(g.approach.gate_range_m),
+      FormatDouble(g.approach.duration_s), FormatDouble(g.approach.azimuth_rad * kRadToDeg));
+  const auto& vd = g.vertical_descent;
+  out += fmt::format(
+      "  vertical_descent: {{start_height_m: {}, deceleration_mps2: {}, touchdown_speed_mps: {}, "
+      "velocity_gain_per_s: {}, horizontal_bandwidth_radps: {}, horizontal_damping: {}}}\n",
+      FormatDouble(vd.start_height_m), FormatDouble(vd.deceleration_mps2),
+      FormatDouble(vd.touchdown_speed_mps), FormatDouble(vd.velocity_gain_per_s),
+      FormatDouble(vd.horizontal_bandwidth_radps), FormatDouble(vd.horizontal_damping));
+  out += fmt::format(
+      "targeting:\n  periapsis_altitude_m: {}\n  solve_delta_v: {}\n  ignition_throttle: {}\n"
+      "  peak_throttle: {}\n  max_braking_throttle: {}\n  max_iterations: {}\n"
+      "  periapsis_tolerance_m: {}\n  throttle_tolerance: {}\n"
+      "  max_gate_position_error_m: {}\n  max_gate_velocity_error_mps: {}\n  optimize_propellant: {}\n"
+      "  optimize_max_throttle: {}\n  optimize_min_ignition_throttle: {}\n  optimize_iterations: {}\n",
+      FormatDouble(t.periapsis_altitude_m), t.solve_delta_v ? "true" : "false",
+      FormatDouble(t.ignition_throttle), FormatDouble(t.peak_throttle), FormatDouble(t.max_braking_throttle),
+      t.max_iterations, FormatDouble(t.periapsis_tolerance_m), FormatDouble(t.throttle_tolerance),
+      FormatDouble(t.max_gate_position_error_m), FormatDouble(t.max_gate_velocity_error_mps),
+      t.optimize_propellant ? "true" : "false", FormatDouble(t.optimize_max_throttle),
+      FormatDouble(t.optimize_min_ignition_throttle), t.optimize_iterations);
+  if (s.sensors) {
+    out += "sensors:\n";
+    std::string dump = s.sensors->Dump();
+    size_t pos = 0;
+    while (pos < dump.size()) {
+      const size_t nl = dump.find('\n', pos);
+      out += "  " + dump.substr(pos, nl == std::string::npos ? std::string::npos : nl - pos) + "\n";
+      if (nl == std::string::npos) break;
+      pos = nl + 1;
+    }
+  }
+  out += fmt::format("output: {{rate_hz: {}, terrain_map_half_width_m: {}, terrain_map_points: {}}}\n",
+                     FormatDouble(s.output.rate_hz), FormatDouble(s.output.terrain_map_half_width_m),
+                     s.output.terrain_map_points);
+  out += fmt::format(
+      "limits: {{max_flight_time_s: {}, max_touchdown_vertical_speed_mps: {}, "
+      "max_touchdown_horizontal_speed_mps: {}}}\n",
+      FormatDouble(s.flight.max_flight_time_s), FormatDouble(s.flight.max_touchdown_vertical_speed_mps),
+      FormatDouble(s.flight.max_touchdown_horizontal_speed_mps));
+  return out;
+}
+
+}  // namespace trnsim

@@ -1,0 +1,79 @@
+#pragma once
+// A descent scenario: YAML -> validated ScenarioConfig. Every key is checked
+// (unknown keys fail naming file, line and key); paths resolve against the
+// scenario file's folder.
+//
+//   name: nominal_lsam
+//   seed: 1                      # RNG streams (core/rng.h)
+//   perfect_nav: true            # guidance flies on truth (the nav filter is a later issue)
+//   vehicle: ../vehicles/lsam.yaml
+//   site: {lat_deg: 0.0, lon_deg: 23.5}
+//   gravity: {model: builtin, degree: -1, targeting_degree: 8}   # point-mass | builtin | PATH.cof
+//   terrain: {...}               # env/terrain_stack.h; procedural layers default to the site
+//   orbit: {altitude_m: 100000, initial_phase_deg: 240}
+//   deorbit: {burn: impulsive, delta_v_mps: 18}                   # or burn: finite
+//   pdi: {altitude_m: 19300}
+//   guidance: {...}              # guidance/descent_guidance.h
+//   targeting: {...}             # sim/targeter.h
+//   sensors: {altimeter: {rate_hz: 5}, velocimeter: {rate_hz: 5}}
+//   output: {rate_hz: 1, terrain_map_half_width_m: 15000, terrain_map_points: 121}
+//   limits: {max_flight_time_s: 30000, max_touchdown_vertical_speed_mps: 3, ...}
+
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "core/config.h"
+#include "env/terrain_stack.h"
+#include "guidance/descent_guidance.h"
+#include "sim/flight.h"
+#include "sim/targeter.h"
+#include "sim/vehicle.h"
+
+namespace trnsim {
+
+struct GravityChoice {
+  std::string spec = "builtin";   ///< "point-mass", "builtin" or a resolved file path
+  int degree = -1;                ///< -1: all of the model
+  int targeting_degree = 8;       ///< the targeter's (cheaper) truncation of the same field
+};
+
+struct OutputConfig {
+  double rate_hz = 1.0;
+  double terrain_map_half_width_m = 15000.0;
+  int terrain_map_points = 121;
+};
+
+struct ScenarioConfig {
+  std::string name = "scenario";
+  std::string source;             ///< file name (or "<embedded nominal>")
+  uint64_t seed = 1;
+  uint64_t run_index = 0;
+  bool perfect_nav = true;
+  std::filesystem::path vehicle_path;
+  VehicleConfig vehicle;
+  double site_lat_rad = 0.0;
+  double site_lon_rad = 0.0;
+  GravityChoice gravity;
+  TerrainStackConfig terrain;
+  OrbitConfig orbit;
+  FlightOptions flight;
+  DescentGuidanceConfig guidance;
+  TargetingConfig targeting;
+  double deorbit_delta_v_mps = 18.0;
+  std::optional<ConfigNode> sensors;  ///< the `sensors:` mapping (built by the registry)
+  OutputConfig output;
+};
+
+/// Loads and validates a scenario (throws ConfigError / DataError).
+ScenarioConfig LoadScenario(const ConfigNode& root);
+ScenarioConfig LoadScenarioFile(const std::filesystem::path& path);
+/// The nominal LSAM scenario embedded in the binary (procedural terrain at an
+/// equatorial site, builtin gravity; the vehicle inline).
+const char* EmbeddedNominalScenarioYaml();
+ScenarioConfig LoadEmbeddedNominalScenario();
+
+/// The resolved configuration as YAML (every value, defaults included).
+std::string FormatResolvedScenario(const ScenarioConfig& s);
+
+}  // namespace trnsim
