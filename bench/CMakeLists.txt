@@ -12,6 +12,7 @@ endfunction()
 # --- gravity benchmarks ---
 trnsim_add_bench(gravity SOURCES gravity_bench.cpp LIBS trnsim::env trnsim::core)
 # --- terrain benchmarks ---
+trnsim_add_bench(terrain SOURCES terrain_bench.cpp LIBS trnsim::env trnsim::core)
 # --- descent benchmarks ---
 # --- sensors benchmarks ---
 trnsim_add_bench(sensors SOURCES sensors_bench.cpp LIBS trnsim::sensors)

@@ -332,7 +332,7 @@ double RasterTerrain::CalcHeight(double lat, double lon) const {
   const double N = e.a() / std::sqrt(1.0 - e.e2() * sl * sl);
   const double rho_c = N * cl, z_c = N * (1.0 - e.e2()) * sl;  // ellipsoid point (meridian plane)
   constexpr int kMaxIter = 8;
-  constexpr double kTol_m = 1e-6;
+  constexpr double kTol_m = 1e-4;  // 0.1 mm; typically 3 passes
   double H = 0.0;
   if (reference_.kind == ReferenceSurface::Kind::kSphere) {
     const double R = reference_.equatorial_radius_m;

@@ -147,7 +147,7 @@ ReferenceSurface::Kind StringToReferenceKind(std::string_view name);
 /// altitude of the product's surface point on the ellipsoid normal through
 /// (lat, lon): for a sphere reference it solves |C + H n| = R + h(psi) for H
 /// (C the ellipsoid point, n its normal, psi the planetocentric latitude of
-/// C + H n) by fixed-point iteration on psi (converges to < 1e-6 m in 2-3
+/// C + H n) by fixed-point iteration on psi (converges to < 0.1 mm in 2-3
 /// passes: psi moves by ~H * 3e-4 / R per pass); for another ellipsoid it does
 /// the same with that ellipsoid's geodetic latitude and height.
 class RasterTerrain final : public TerrainSource {

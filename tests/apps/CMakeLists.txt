@@ -3,5 +3,7 @@
 trnsim_add_test(report SOURCES report_test.cpp)
 # --- gravity (gravity area) ---
 trnsim_add_test(gravity_cli SOURCES gravity_cli_test.cpp LIBS trnsim::env nlohmann_json::nlohmann_json)
+# --- terrain (terrain area) ---
+trnsim_add_test(terrain_cli SOURCES terrain_cli_test.cpp LIBS trnsim::env nlohmann_json::nlohmann_json)
 # --- render (camera area) ---
 trnsim_add_test(render_cli SOURCES render_cli_test.cpp LIBS trnsim::render trnsim::env nlohmann_json::nlohmann_json)
