@@ -1,16 +1,18 @@
 // Cost of the altimeter and velocimeter samples over the terrain ray-march
-// (render/ray_march.h). The terrain is analytic (a sum of sines, 100 m
-// amplitude, resolution 5 m), so the figure is the marcher's own cost plus the
-// geodetic conversions, not a DEM lookup.
+// (render/ray_march.h): over an analytic terrain (a sum of sines, 100 m
+// amplitude, resolution 5 m: the marcher's own cost plus the geodetic
+// conversions) and over a procedural raster terrain (DEM look-ups included).
 
 #include <benchmark/benchmark.h>
 
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <string>
 
 #include "core/frames.h"
 #include "env/moon.h"
+#include "env/procedural.h"
 #include "render/ray_march.h"
 #include "sensors/altimeter.h"
 #include "sensors/velocimeter.h"
@@ -67,6 +69,43 @@ void BM_AltimeterSlant30(benchmark::State& state) {
                                                       benchmark::Counter::kAvgIterations);
 }
 BENCHMARK(BM_AltimeterSlant30)->Arg(100)->Arg(2000)->Arg(19000);
+
+// The same over procedural terrain (craters, rocks, fBm; bilinear raster,
+// 4 km x 4 km at 2 m) generated once: the DEM look-up cost included.
+const TerrainSource& ProceduralTerrainForBench() {
+  static const std::unique_ptr<RasterTerrain> terrain = [] {
+    ProceduralTerrainConfig c;
+    c.site_lat_rad = 0.01;
+    c.site_lon_rad = 0.02;
+    c.size_east_m = c.size_north_m = 4000.0;
+    c.resolution_m = 2.0;
+    c.seed = 7;
+    return MakeProceduralTerrainSource(c);
+  }();
+  return *terrain;
+}
+
+void BM_AltimeterProcedural(benchmark::State& state) {
+  const TerrainSource& terrain = ProceduralTerrainForBench();
+  const TerrainRayMarcher marcher(terrain);
+  AltimeterConfig c;
+  c.pointing = "body";
+  Altimeter alt(c, RngStreams(1, 0).Stream("altimeter"));
+  const double tilt = static_cast<double>(state.range(1)) * kDegToRad;
+  const KinematicState s = StateAt(static_cast<double>(state.range(0)), tilt);
+  AltimeterSample m;
+  for (auto _ : state) {
+    m = alt.CalcSample(s, marcher, terrain);
+    benchmark::DoNotOptimize(m);
+  }
+  if (!m.valid) state.SkipWithError("no valid sample (ray left the terrain?)");
+}
+BENCHMARK(BM_AltimeterProcedural)
+    ->Args({100, 0})
+    ->Args({2000, 0})
+    ->Args({19000, 0})
+    ->Args({100, 30})
+    ->Args({2000, 30});
 
 void BM_Velocimeter(benchmark::State& state) {
   const SineTerrain terrain;
