@@ -54,9 +54,10 @@ ProgressFn LogProgress() {
 
 void RunGenerate(const GenerateArgs& a) {
   const ProceduralTerrainConfig cfg = LoadProceduralTerrainConfigFile(a.config);
-  spdlog::info("terrain generate: {:.0f} x {:.0f} m at {:.4g} m around ({:.6f}, {:.6f}) deg, seed {}",
-               cfg.size_east_m, cfg.size_north_m, cfg.resolution_m, cfg.site_lat_rad * kRadToDeg,
-               cfg.site_lon_rad * kRadToDeg, cfg.seed);
+  spdlog::info(
+      "terrain generate: {:.0f} x {:.0f} m at {:.4g} m around ({:.6f}, {:.6f}) deg, seed {}",
+      cfg.size_east_m, cfg.size_north_m, cfg.resolution_m, cfg.site_lat_rad * kRadToDeg,
+      cfg.site_lon_rad * kRadToDeg, cfg.seed);
   ProceduralTerrain t;
   try {
     t = GenerateProceduralTerrain(cfg, LogProgress());
@@ -95,7 +96,8 @@ std::unique_ptr<TerrainSource> OpenTerrain(const std::string& path, Interpolatio
 }
 
 void RunQuery(const QueryArgs& a) {
-  if (!(a.lat_deg >= -90.0 && a.lat_deg <= 90.0)) throw UsageError("--lat must be in [-90, 90] deg");
+  if (!(a.lat_deg >= -90.0 && a.lat_deg <= 90.0))
+    throw UsageError("--lat must be in [-90, 90] deg");
   if (!std::isfinite(a.lon_deg)) throw UsageError("--lon must be a finite number of degrees");
   Interpolation interp;
   try {
@@ -108,10 +110,11 @@ void RunQuery(const QueryArgs& a) {
   if (!terrain->Covers(lat, lon)) {
     const GeoBox b = terrain->bounds();
     char buf[200];
-    std::snprintf(buf, sizeof buf,
-                  "point (%.6f, %.6f) deg lies outside the DEM (lat [%.6f, %.6f], lon [%.6f, %.6f] deg)",
-                  a.lat_deg, a.lon_deg, b.lat_min_rad * kRadToDeg, b.lat_max_rad * kRadToDeg,
-                  b.lon_min_rad * kRadToDeg, b.lon_max_rad * kRadToDeg);
+    std::snprintf(
+        buf, sizeof buf,
+        "point (%.6f, %.6f) deg lies outside the DEM (lat [%.6f, %.6f], lon [%.6f, %.6f] deg)",
+        a.lat_deg, a.lon_deg, b.lat_min_rad * kRadToDeg, b.lat_max_rad * kRadToDeg,
+        b.lon_min_rad * kRadToDeg, b.lon_max_rad * kRadToDeg);
     throw DataError(a.dem, buf);
   }
   const double h = terrain->CalcHeight(lat, lon);
@@ -135,21 +138,26 @@ void AddTerrainCommand(CLI::App& app) {
   auto gen = std::make_shared<GenerateArgs>();
   CLI::App* g = terrain->add_subcommand(
       "generate", "Generate procedural terrain from a YAML config and write it as a GeoTIFF");
-  g->add_option("config", gen->config, "Procedural terrain config (e.g. data/terrain/procedural_site.yaml)")
+  g->add_option("config", gen->config,
+                "Procedural terrain config (e.g. data/terrain/procedural_site.yaml)")
       ->required();
-  g->add_option("--out", gen->out, "Output GeoTIFF (float32, lat/lon degrees, heights above the ellipsoid)")
+  g->add_option("--out", gen->out,
+                "Output GeoTIFF (float32, lat/lon degrees, heights above the ellipsoid)")
       ->required();
   g->callback([gen] { RunGenerate(*gen); });
 
   auto q = std::make_shared<QueryArgs>();
   CLI::App* qc = terrain->add_subcommand(
-      "query", "Print {\"height_m\", \"slope_deg\", \"reference\"} of a DEM at a point as one JSON line");
-  qc->add_option("dem", q->dem,
-                 "DEM raster (PDS3 .LBL, GeoTIFF, ISIS3 .cub), procedural config or terrain stack (.yaml)")
+      "query",
+      "Print {\"height_m\", \"slope_deg\", \"reference\"} of a DEM at a point as one JSON line");
+  qc->add_option(
+        "dem", q->dem,
+        "DEM raster (PDS3 .LBL, GeoTIFF, ISIS3 .cub), procedural config or terrain stack (.yaml)")
       ->required();
   qc->add_option("--lat", q->lat_deg, "Geodetic latitude [deg]")->required();
   qc->add_option("--lon", q->lon_deg, "East longitude [deg]")->required();
-  qc->add_option("--interp", q->interp, "Interpolation: bilinear or bicubic")->capture_default_str();
+  qc->add_option("--interp", q->interp, "Interpolation: bilinear or bicubic")
+      ->capture_default_str();
   qc->callback([q] { RunQuery(*q); });
 }
 

@@ -19,7 +19,8 @@ namespace trnsim {
 namespace {
 
 std::unique_ptr<RasterTerrain> GlobalDem(Interpolation interp) {
-  const std::filesystem::path lbl = std::filesystem::path(TRNSIM_SHARED_DATA_DIR) / "moon/LDEM_4.LBL";
+  const std::filesystem::path lbl =
+      std::filesystem::path(TRNSIM_SHARED_DATA_DIR) / "moon/LDEM_4.LBL";
   if (std::filesystem::exists(lbl)) return LoadDem(lbl, interp);
   GeoGrid g;  // synthetic stand-in: LDEM_4's grid
   g.rows = 720;
@@ -30,7 +31,8 @@ std::unique_ptr<RasterTerrain> GlobalDem(Interpolation interp) {
   g.dlon_rad = 0.25 * kDegToRad;
   GeoRaster r(g);
   for (int i = 0; i < g.rows; ++i) {
-    for (int j = 0; j < g.cols; ++j) r.at(i, j) = static_cast<float>(1000 * std::sin(0.05 * i + 0.03 * j));
+    for (int j = 0; j < g.cols; ++j)
+      r.at(i, j) = static_cast<float>(1000 * std::sin(0.05 * i + 0.03 * j));
   }
   r.Update();
   return std::make_unique<RasterTerrain>(std::move(r), ReferenceSurface::Sphere(1737400.0), interp,

@@ -52,7 +52,8 @@ void ReadDemOptions(const ConfigNode& node, DemConfig* cfg) {
   if (ref == "auto") {
     cfg->reference_auto = true;
     for (const char* k : {"sphere_radius_m", "ellipsoid_a_m", "ellipsoid_b_m"}) {
-      if (node.Has(k)) node.Fail(k, "only allowed with an explicit reference (sphere or ellipsoid)");
+      if (node.Has(k))
+        node.Fail(k, "only allowed with an explicit reference (sphere or ellipsoid)");
     }
   } else {
     cfg->reference_auto = false;
@@ -171,7 +172,8 @@ DemProduct ReadDem(const DemConfig& cfg) {
       src.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
       geog->SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
       ct.reset(OGRCreateCoordinateTransformation(&src, geog.get()));
-      if (!ct) throw DataError(path, "cannot convert its projection to lat/lon" + QuietGdal::Last());
+      if (!ct)
+        throw DataError(path, "cannot convert its projection to lat/lon" + QuietGdal::Last());
       to_deg = geog->GetAngularUnits() * kRadToDeg;
     } else {
       throw DataError(path, "its coordinate system is neither geographic nor projected");
@@ -197,8 +199,9 @@ DemProduct ReadDem(const DemConfig& cfg) {
   }
   if (!(std::abs(dlon) > 0) || !(std::abs(dlat) > 0) || std::abs(lat1 - lat0) > 1e-9 ||
       std::abs(UnwrapNear(lonr, lon0) - lon0) > 1e-9) {
-    throw DataError(path, "is not on a regular lat/lon grid (only geographic and equirectangular "
-                          "grids are supported)");
+    throw DataError(path,
+                    "is not on a regular lat/lon grid (only geographic and equirectangular "
+                    "grids are supported)");
   }
   // The middle and the far corner must land on the linear grid.
   for (const auto& [c, r] : {std::pair<double, double>{0.5 * (cols - 1), 0.5 * (rows - 1)},
@@ -208,8 +211,9 @@ DemProduct ReadDem(const DemConfig& cfg) {
     const double elon = lon0 + c * dlon, elat = lat0 + r * dlat;
     if (std::abs(UnwrapNear(lon, elon) - elon) > 1e-6 * std::abs(dlon) * cols + 1e-9 ||
         std::abs(lat - elat) > 1e-6 * std::abs(dlat) * rows + 1e-9) {
-      throw DataError(path, "is not on a regular lat/lon grid (only geographic and "
-                            "equirectangular grids are supported)");
+      throw DataError(path,
+                      "is not on a regular lat/lon grid (only geographic and "
+                      "equirectangular grids are supported)");
     }
   }
 
@@ -296,7 +300,8 @@ DemProduct ReadDem(const DemConfig& cfg) {
     // A radius at planetocentric latitude is exactly a height above any sphere;
     // use the explicit sphere, else the product's semi-major axis, else LOLA's.
     double R = MoonConstants::kLolaSphereRadius_m;
-    if (ref.kind == ReferenceSurface::Kind::kSphere || ref.kind == ReferenceSurface::Kind::kEllipsoid) {
+    if (ref.kind == ReferenceSurface::Kind::kSphere ||
+        ref.kind == ReferenceSurface::Kind::kEllipsoid) {
       R = ref.equatorial_radius_m;
     } else if (have_srs) {
       R = srs->GetSemiMajor();
@@ -312,8 +317,9 @@ DemProduct ReadDem(const DemConfig& cfg) {
   out.reference = ref;
   out.no_data_count = raster.CountNoData();
   out.raster = std::move(raster);
-  spdlog::info("DEM {}: {} x {} posts ({}), {}, reference {}, {} no-data cells", path.string(), cols,
-               rows, out.driver, radius ? "radii" : "heights", ref.ToString(), out.no_data_count);
+  spdlog::info("DEM {}: {} x {} posts ({}), {}, reference {}, {} no-data cells", path.string(),
+               cols, rows, out.driver, radius ? "radii" : "heights", ref.ToString(),
+               out.no_data_count);
   if (out.no_data_count > 0) {
     spdlog::warn("DEM {}: {} no-data cells (holes); queries on them return NaN", path.string(),
                  out.no_data_count);
@@ -323,10 +329,9 @@ DemProduct ReadDem(const DemConfig& cfg) {
 
 std::unique_ptr<RasterTerrain> LoadDem(const DemConfig& cfg) {
   DemProduct p = ReadDem(cfg);
-  const std::string desc = "DEM " + cfg.path.filename().string() + " (" + p.driver + ", " +
-                           p.reference.ToString() + ")";
-  return std::make_unique<RasterTerrain>(std::move(p.raster), p.reference, cfg.interpolation,
-                                         desc);
+  const std::string desc =
+      "DEM " + cfg.path.filename().string() + " (" + p.driver + ", " + p.reference.ToString() + ")";
+  return std::make_unique<RasterTerrain>(std::move(p.raster), p.reference, cfg.interpolation, desc);
 }
 
 std::unique_ptr<RasterTerrain> LoadDem(const std::filesystem::path& path, Interpolation interp) {
@@ -369,16 +374,21 @@ void WriteDem(const GeoRaster& raster, const std::filesystem::path& path,
     const bool flip = g.dlat_rad > 0;
     const double lat_first = flip ? g.lat_of_row(g.rows - 1) : g.lat0_rad;
     const double adlat = std::abs(g.dlat_rad);
-    double gt[6] = {(g.lon0_rad - 0.5 * g.dlon_rad) * kRadToDeg, g.dlon_rad * kRadToDeg, 0.0,
-                    (lat_first + 0.5 * adlat) * kRadToDeg, 0.0, -adlat * kRadToDeg};
+    double gt[6] = {(g.lon0_rad - 0.5 * g.dlon_rad) * kRadToDeg,
+                    g.dlon_rad * kRadToDeg,
+                    0.0,
+                    (lat_first + 0.5 * adlat) * kRadToDeg,
+                    0.0,
+                    -adlat * kRadToDeg};
     ds->SetGeoTransform(gt);
     const Ellipsoid& e = Ellipsoid::Moon();
     OGRSpatialReference srs;
     srs.SetGeogCS("Moon (trnsim ellipsoid)", "Moon_trnsim", "Moon_trnsim_ellipsoid", e.a(),
                   e.a() / (e.a() - e.b()), "Reference_Meridian", 0.0);
     ds->SetSpatialRef(&srs);
-    ds->SetMetadataItem("TRNSIM_REFERENCE", "ellipsoid a=1738540 m b=1738000 m (heights along "
-                                            "the normal, geodetic latitude)");
+    ds->SetMetadataItem("TRNSIM_REFERENCE",
+                        "ellipsoid a=1738540 m b=1738000 m (heights along "
+                        "the normal, geodetic latitude)");
     for (const auto& [k, v] : options.metadata) ds->SetMetadataItem(k.c_str(), v.c_str());
     GDALRasterBand* band = ds->GetRasterBand(1);
     band->SetNoDataValue(std::numeric_limits<double>::quiet_NaN());

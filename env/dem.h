@@ -56,9 +56,9 @@ void ReadDemOptions(const ConfigNode& node, DemConfig* cfg);
 
 /// What was read from a DEM file.
 struct DemProduct {
-  GeoRaster raster;             // native heights above `reference` (NaN = no-data)
-  ReferenceSurface reference;   // as resolved (auto or explicit)
-  std::string driver;           // GDAL driver short name ("PDS", "GTiff", "ISIS3")
+  GeoRaster raster;            // native heights above `reference` (NaN = no-data)
+  ReferenceSurface reference;  // as resolved (auto or explicit)
+  std::string driver;          // GDAL driver short name ("PDS", "GTiff", "ISIS3")
   int64_t no_data_count = 0;
   double scale = 1.0;
   double offset = 0.0;

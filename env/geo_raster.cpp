@@ -1,8 +1,8 @@
 #include "env/geo_raster.h"
 
 #include <algorithm>
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <stdexcept>
 
@@ -197,8 +197,8 @@ double GeoRaster::Bicubic(double v, double u) const {
   for (int i = 0; i < 4; ++i) {
     const int r = std::clamp(r0 - 1 + i, 0, grid_.rows - 1);
     const float* row = &data_[static_cast<size_t>(r) * grid_.cols];
-    const double line = wc[0] * row[cols[0]] + wc[1] * row[cols[1]] + wc[2] * row[cols[2]] +
-                        wc[3] * row[cols[3]];
+    const double line =
+        wc[0] * row[cols[0]] + wc[1] * row[cols[1]] + wc[2] * row[cols[2]] + wc[3] * row[cols[3]];
     sum += wr[i] * line;
   }
   return sum;
@@ -336,8 +336,8 @@ double RasterTerrain::CalcHeight(double lat, double lon) const {
   double H = 0.0;
   if (reference_.kind == ReferenceSurface::Kind::kSphere) {
     const double R = reference_.equatorial_radius_m;
-    const double cn = rho_c * cl + z_c * sl;        // C . n
-    const double cc = rho_c * rho_c + z_c * z_c;    // |C|^2
+    const double cn = rho_c * cl + z_c * sl;      // C . n
+    const double cc = rho_c * rho_c + z_c * z_c;  // |C|^2
     for (int i = 0; i < kMaxIter; ++i) {
       const double psi = std::atan2(z_c + H * sl, rho_c + H * cl);
       const double h = raster_.Sample(psi, lon, interp_);
@@ -351,8 +351,7 @@ double RasterTerrain::CalcHeight(double lat, double lon) const {
     return H;
   }
   for (int i = 0; i < kMaxIter; ++i) {
-    const Geodetic g =
-        native_.CalcGeodetic(Eigen::Vector3d(rho_c + H * cl, 0.0, z_c + H * sl));
+    const Geodetic g = native_.CalcGeodetic(Eigen::Vector3d(rho_c + H * cl, 0.0, z_c + H * sl));
     const double h = raster_.Sample(g.lat_rad, lon, interp_);
     if (!std::isfinite(h)) return kNaN;
     const double dH = h - g.alt_m;  // the normals are parallel to ~1e-4 rad

@@ -160,9 +160,7 @@ class RasterTerrain final : public TerrainSource {
   GeoBox bounds() const override;
   double resolution_m() const override { return resolution_m_; }
   std::string description() const override { return description_; }
-  const GeoRaster* ellipsoidal_raster() const override {
-    return identity_ ? &raster_ : nullptr;
-  }
+  const GeoRaster* ellipsoidal_raster() const override { return identity_ ? &raster_ : nullptr; }
 
   /// The product's value interpolated at its own (latitude, longitude): the
   /// height above its reference surface (no conversion).

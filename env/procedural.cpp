@@ -67,10 +67,10 @@ double FreshNormalizedProfile(double r) {
 // function of these constants, so deterministic.
 class CraterProfileTable {
  public:
-  static constexpr int kLevels = 33;        // tau_l = 0.5 (l / 32)^2: fine steps near fresh
+  static constexpr int kLevels = 33;  // tau_l = 0.5 (l / 32)^2: fine steps near fresh
   static constexpr double kTauMax = 0.5;
   static constexpr double kRMax = 4.0;
-  static constexpr int kNr = 801;           // dr = 0.005
+  static constexpr int kNr = 801;  // dr = 0.005
   static constexpr int kSubsteps = 16;
 
   static const CraterProfileTable& Get() {
@@ -563,7 +563,8 @@ class Generator {
 
   void AddRoughness(Rng* rng) {
     const RoughnessConfig& rc = cfg_.roughness;
-    const double lambda_min = rc.min_wavelength_m > 0 ? rc.min_wavelength_m : 2.0 * cfg_.resolution_m;
+    const double lambda_min =
+        rc.min_wavelength_m > 0 ? rc.min_wavelength_m : 2.0 * cfg_.resolution_m;
     struct Octave {
       double inv_lambda, amp, cos_t, sin_t, ox, oy;
       uint64_t seed;
@@ -656,7 +657,8 @@ class Generator {
           const double dx = (out_.x0_m + c * cell - rk.x_m) / R;
           const double q2 = dx * dx + dy * dy;
           if (q2 >= 1.0) continue;
-          const double b = cone ? rk.height_m * (1.0 - std::sqrt(q2)) : rk.height_m * std::sqrt(1.0 - q2);
+          const double b =
+              cone ? rk.height_m * (1.0 - std::sqrt(q2)) : rk.height_m * std::sqrt(1.0 - q2);
           float& dst = bump[static_cast<size_t>(r) * ras.cols() + c];
           dst = std::max(dst, static_cast<float>(b));
         }
@@ -684,10 +686,10 @@ std::unique_ptr<RasterTerrain> MakeProceduralTerrainSource(const ProceduralTerra
                                                            const ProgressFn& progress) {
   ProceduralTerrain t = GenerateProceduralTerrain(config, progress);
   char buf[160];
-  std::snprintf(buf, sizeof buf, "procedural %.0f x %.0f m at %.3g m around (%.4f, %.4f) deg, seed %llu",
-                config.size_east_m, config.size_north_m, config.resolution_m,
-                config.site_lat_rad * kRadToDeg, config.site_lon_rad * kRadToDeg,
-                static_cast<unsigned long long>(config.seed));
+  std::snprintf(
+      buf, sizeof buf, "procedural %.0f x %.0f m at %.3g m around (%.4f, %.4f) deg, seed %llu",
+      config.size_east_m, config.size_north_m, config.resolution_m, config.site_lat_rad * kRadToDeg,
+      config.site_lon_rad * kRadToDeg, static_cast<unsigned long long>(config.seed));
   return std::make_unique<RasterTerrain>(std::move(t.raster), ReferenceSurface::None(), interp,
                                          buf);
 }

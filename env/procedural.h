@@ -34,8 +34,8 @@
 // the rim widens and the crater fills in (tau = 0.01 / 0.05 / 0.2 leave about
 // 78 / 49 / 16 % of the fresh depth). Profiles are tabulated once for 33 levels
 // tau_l = 0.5 (l/32)^2 on r in [0, 4] (implicit Euler, h = 0 at r = 4,
-// deterministic) and interpolated linearly in r and tau. Distributions: none (all fresh), uniform (tau ~ U(0, tau_max))
-// or age (tau = U(0, 1) * kappa_t_m2 / R^2, capped at tau_max: small craters
+// deterministic) and interpolated linearly in r and tau. Distributions: none (all fresh), uniform
+// (tau ~ U(0, tau_max)) or age (tau = U(0, 1) * kappa_t_m2 / R^2, capped at tau_max: small craters
 // degrade faster, as on the Moon).
 //
 // Rocks. Golombek-Rapp cumulative fractional area F(D) = k exp(-q D),
@@ -92,26 +92,26 @@ struct CraterConfig {
   double d_min_m = 0.0;              // 0: 4 grid cells
   double d_max_m = 500.0;
   DegradationModel degradation = DegradationModel::kUniform;
-  double tau_max = 0.05;        // cap (and the upper end of "uniform"), <= 0.5
-  double kappa_t_m2 = 2500.0;   // "age" model: diffusivity x age [m^2]
+  double tau_max = 0.05;         // cap (and the upper end of "uniform"), <= 0.5
+  double kappa_t_m2 = 2500.0;    // "age" model: diffusivity x age [m^2]
   std::vector<CraterSpec> list;  // explicit craters, added to the random ones
 };
 
 struct RockConfig {
   bool enabled = true;
-  double k = 0.05;              // Golombek-Rapp total fractional area
-  double d_min_m = 0.0;         // 0: 2 grid cells
+  double k = 0.05;       // Golombek-Rapp total fractional area
+  double d_min_m = 0.0;  // 0: 2 grid cells
   double d_max_m = 4.0;
-  double height_ratio = 0.5;    // height / diameter
+  double height_ratio = 0.5;  // height / diameter
   RockShape shape = RockShape::kHemispheroid;
 };
 
 struct RoughnessConfig {
   bool enabled = true;
   double hurst = 0.8;
-  double rms_m = 0.5;               // RMS height of the fBm field
-  double reference_scale_m = 100.0; // longest wavelength
-  double min_wavelength_m = 0.0;    // 0: 2 grid cells
+  double rms_m = 0.5;                // RMS height of the fBm field
+  double reference_scale_m = 100.0;  // longest wavelength
+  double min_wavelength_m = 0.0;     // 0: 2 grid cells
 };
 
 struct ProceduralTerrainConfig {
@@ -143,8 +143,8 @@ struct Crater {
   double x_m = 0.0;
   double y_m = 0.0;
   double diameter_m = 0.0;
-  double depth_m = 0.0;        // fresh depth, rim crest to floor
-  double rim_height_m = 0.0;   // fresh rim height above the surroundings
+  double depth_m = 0.0;       // fresh depth, rim crest to floor
+  double rim_height_m = 0.0;  // fresh rim height above the surroundings
   double tau = 0.0;
 };
 
@@ -159,9 +159,9 @@ struct ProceduralTerrain {
   GeoRaster raster;             // heights above the simulation ellipsoid
   std::vector<Crater> craters;  // every crater drawn (centres may lie outside the grid)
   std::vector<Rock> rocks;
-  double x0_m = 0.0;            // local-plane x of column 0
-  double y0_m = 0.0;            // local-plane y of row 0 (north)
-  double cell_m = 0.0;          // = resolution_m
+  double x0_m = 0.0;    // local-plane x of column 0
+  double y0_m = 0.0;    // local-plane y of row 0 (north)
+  double cell_m = 0.0;  // = resolution_m
 };
 
 /// Progress: fraction done in [0, 1] and the stage name.

@@ -27,8 +27,7 @@ Eigen::Vector3d TerrainSource::CalcNormalEnu(double lat, double lon) const {
   const double coslat = std::max(std::cos(lat), 1e-9);
   const double dlon = ds / (r * coslat);
   const double h0 = CalcHeight(lat, lon);
-  const double dhdx =
-      Slope(CalcHeight(lat, lon - dlon), h0, CalcHeight(lat, lon + dlon), ds, ds);
+  const double dhdx = Slope(CalcHeight(lat, lon - dlon), h0, CalcHeight(lat, lon + dlon), ds, ds);
   const double lat_hi = std::min(lat + dlat, kPi / 2), lat_lo = std::max(lat - dlat, -kPi / 2);
   const double dhdy = Slope(CalcHeight(lat_lo, lon), h0, CalcHeight(lat_hi, lon),
                             (lat - lat_lo) * r, (lat_hi - lat) * r);

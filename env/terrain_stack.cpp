@@ -217,8 +217,8 @@ TerrainStackConfig LoadTerrainStackConfig(const ConfigNode& node) {
     lc.file = l.file();
     lc.line = l.line();
     lc.key = l.path();
-    const int kinds = (l.Has("procedural") ? 1 : 0) + (l.Has("procedural_file") ? 1 : 0) +
-                      (l.Has("dem") ? 1 : 0);
+    const int kinds =
+        (l.Has("procedural") ? 1 : 0) + (l.Has("procedural_file") ? 1 : 0) + (l.Has("dem") ? 1 : 0);
     if (kinds != 1) {
       throw ConfigError(l.file(), l.line(), l.path(),
                         "a layer needs exactly one of procedural, procedural_file or dem");
@@ -303,8 +303,9 @@ std::unique_ptr<TerrainStack> MakeTerrainStack(const TerrainStackConfig& cfg,
       CheckSite(cfg, *dem, lc.dem.path, lc.file, lc.line, lc.key + ".dem");
       stack->AddLayer(std::move(dem), lc.options);
     } else {
-      stack->AddLayer(MakeProceduralTerrainSource(lc.procedural, Interpolation::kBilinear, progress),
-                      lc.options);
+      stack->AddLayer(
+          MakeProceduralTerrainSource(lc.procedural, Interpolation::kBilinear, progress),
+          lc.options);
     }
   }
   return stack;

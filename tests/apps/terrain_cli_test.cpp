@@ -62,11 +62,14 @@ TEST(TerrainCli, GenerateWritesAGeoTiffThatQueryReads) {
   const auto rc = RunCli("--log-level warn terrain query " + tif.string() +
                          " --lat -3.0005 --lon 20.0004 --interp bicubic");
   ASSERT_EQ(rc.exit_code, 0) << rc.output;
-  EXPECT_NE(nlohmann::json::parse(rc.output).at("height_m").get<double>(), j.at("height_m").get<double>());
+  EXPECT_NE(nlohmann::json::parse(rc.output).at("height_m").get<double>(),
+            j.at("height_m").get<double>());
   // A procedural config can be queried directly (generated in memory).
-  const auto ry = RunCli("--log-level warn terrain query " + cfg.string() + " --lat -3.0005 --lon 20.0004");
+  const auto ry =
+      RunCli("--log-level warn terrain query " + cfg.string() + " --lat -3.0005 --lon 20.0004");
   ASSERT_EQ(ry.exit_code, 0) << ry.output;
-  EXPECT_NEAR(nlohmann::json::parse(ry.output).at("height_m").get<double>(), j.at("height_m").get<double>(), 1e-6);
+  EXPECT_NEAR(nlohmann::json::parse(ry.output).at("height_m").get<double>(),
+              j.at("height_m").get<double>(), 1e-6);
 }
 
 TEST(TerrainCli, QueryLdem4MatchesTheLoader) {
@@ -75,7 +78,8 @@ TEST(TerrainCli, QueryLdem4MatchesTheLoader) {
   const auto r = RunCli("--log-level warn terrain query " + lbl.string() + " --lat 26.1 --lon 3.6");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto j = nlohmann::json::parse(r.output);
-  EXPECT_EQ(j.at("height_m").get<double>(), LoadDem(lbl)->CalcHeight(26.1 * kDegToRad, 3.6 * kDegToRad));
+  EXPECT_EQ(j.at("height_m").get<double>(),
+            LoadDem(lbl)->CalcHeight(26.1 * kDegToRad, 3.6 * kDegToRad));
   EXPECT_LT(std::abs(j.at("height_m").get<double>()), 12000.0);
   const auto p = RunCli("--log-level warn terrain query " + lbl.string() + " --lat 90 --lon 0");
   ASSERT_EQ(p.exit_code, 0) << p.output;
@@ -92,14 +96,16 @@ TEST(TerrainCli, BadInputGivesOneLineAndExitCode2) {
   const auto dir = testing::MakeTempDir("errors");
   const auto cfg = WriteSmall(dir);
   std::ofstream(dir / "typo.yaml") << "size_m: [100, 100]\ncraters:\n  d_mx_m: 3\n";
-  auto r = RunCli("terrain generate " + (dir / "typo.yaml").string() + " --out " + (dir / "x.tif").string());
+  auto r = RunCli("terrain generate " + (dir / "typo.yaml").string() + " --out " +
+                  (dir / "x.tif").string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_EQ(Lines(r.output), 1) << r.output;
   EXPECT_NE(r.output.find("typo.yaml:3"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("craters.d_mx_m"), std::string::npos) << r.output;
   EXPECT_FALSE(std::filesystem::exists(dir / "x.tif"));
 
-  r = RunCli("terrain generate " + (dir / "missing.yaml").string() + " --out " + (dir / "x.tif").string());
+  r = RunCli("terrain generate " + (dir / "missing.yaml").string() + " --out " +
+             (dir / "x.tif").string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.output.find("missing.yaml"), std::string::npos) << r.output;
 

@@ -51,8 +51,14 @@ TEST(TerrainDem, Ldem4MatchesRawImgValues) {
   const auto terrain = LoadDem(Ldem4());
   const Ellipsoid& e = Ellipsoid::Moon();
   double max_native_err = 0, max_ellipsoid_err = 0;
-  for (const auto& [row, col] : std::vector<std::pair<int, int>>{
-           {0, 0}, {0, 1439}, {100, 200}, {359, 719}, {360, 720}, {500, 1000}, {719, 1439}, {250, 77}}) {
+  for (const auto& [row, col] : std::vector<std::pair<int, int>>{{0, 0},
+                                                                 {0, 1439},
+                                                                 {100, 200},
+                                                                 {359, 719},
+                                                                 {360, 720},
+                                                                 {500, 1000},
+                                                                 {719, 1439},
+                                                                 {250, 77}}) {
     const double h_native = RawDn(row, col) * 0.5;  // DN x 0.5 m above 1737.4 km
     EXPECT_EQ(p.raster.at(row, col), static_cast<float>(h_native)) << row << "," << col;
     const double latc = (89.875 - 0.25 * row) * kDeg, lon = (0.125 + 0.25 * col) * kDeg;
@@ -60,10 +66,11 @@ TEST(TerrainDem, Ldem4MatchesRawImgValues) {
         std::max(max_native_err, std::abs(terrain->CalcNativeHeight(latc, lon) - h_native));
     // The DEM surface point and its geodetic altitude on the simulation ellipsoid.
     const double R = 1737400.0 + h_native;
-    const Eigen::Vector3d p_M(R * std::cos(latc) * std::cos(lon), R * std::cos(latc) * std::sin(lon),
-                              R * std::sin(latc));
+    const Eigen::Vector3d p_M(R * std::cos(latc) * std::cos(lon),
+                              R * std::cos(latc) * std::sin(lon), R * std::sin(latc));
     const Geodetic g = e.CalcGeodetic(p_M);
-    max_ellipsoid_err = std::max(max_ellipsoid_err, std::abs(terrain->CalcHeight(g.lat_rad, g.lon_rad) - g.alt_m));
+    max_ellipsoid_err =
+        std::max(max_ellipsoid_err, std::abs(terrain->CalcHeight(g.lat_rad, g.lon_rad) - g.alt_m));
   }
   EXPECT_LT(max_native_err, 1e-6);
   EXPECT_LT(max_ellipsoid_err, 1e-3);  // iteration converged onto the pixel centre
@@ -163,7 +170,8 @@ TEST(TerrainDem, GeoTiffRoundTrip) {
   // Writing the same raster twice gives the same bytes.
   WriteDem(t.raster, dir / "again.tif", {"GTiff", {{"TRNSIM_SEED", "17"}}});
   std::ifstream a(path, std::ios::binary), b(dir / "again.tif", std::ios::binary);
-  const std::string sa((std::istreambuf_iterator<char>(a)), {}), sb((std::istreambuf_iterator<char>(b)), {});
+  const std::string sa((std::istreambuf_iterator<char>(a)), {}),
+      sb((std::istreambuf_iterator<char>(b)), {});
   EXPECT_EQ(sa, sb);
 }
 
@@ -185,7 +193,8 @@ TEST(TerrainDem, ReadsIsis3Cubes) {
   GDALRasterBand* band = ds->GetRasterBand(1);
   std::vector<float> v(50 * 30);
   for (int i = 0; i < 30; ++i) {
-    for (int j = 0; j < 50; ++j) v[i * 50 + j] = static_cast<float>(100.0 * std::sin(0.1 * i) - 3.5 * j);
+    for (int j = 0; j < 50; ++j)
+      v[i * 50 + j] = static_cast<float>(100.0 * std::sin(0.1 * i) - 3.5 * j);
   }
   v[7 * 50 + 9] = -3.4028226550889045e38f;  // ISIS3 NULL for 32-bit reals
   ASSERT_EQ(band->RasterIO(GF_Write, 0, 0, 50, 30, v.data(), 50, 30, GDT_Float32, 0, 0), CE_None);
@@ -219,7 +228,8 @@ std::filesystem::path WriteScaledTiff(const std::filesystem::path& dir) {
   double gt[6] = {10.0, 0.05, 0, 5.0, 0, -0.05};  // 0.05 deg posts from (4.975, 10.025)
   ds->SetGeoTransform(gt);
   OGRSpatialReference srs;
-  srs.SetGeogCS("Moon 2000", "D_Moon_2000", "Moon_2000_IAU_IAG", 1737400.0, 0.0, "Reference_Meridian", 0.0);
+  srs.SetGeogCS("Moon 2000", "D_Moon_2000", "Moon_2000_IAU_IAG", 1737400.0, 0.0,
+                "Reference_Meridian", 0.0);
   ds->SetSpatialRef(&srs);
   GDALRasterBand* band = ds->GetRasterBand(1);
   band->SetScale(0.5);

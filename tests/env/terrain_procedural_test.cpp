@@ -75,8 +75,8 @@ TEST(TerrainProcedural, LoneFreshCraterHasItsDepthAndRimHeight) {
   // Expected from REFERENCE.md directly: d/D between 0.1 (40 m) and 0.196*400^0.01 (400 m),
   // log-linear; rim = 0.036/0.196 of the depth.
   const double ratio = 0.1 + std::log10(kD / 40.0) * (0.196 * std::pow(400.0, 0.01) - 0.1);
-  const double depth = ratio * kD;                  // 35.1 m, rim crest to floor
-  const double rim = depth * 0.036 / 0.196;         // 6.45 m above the surroundings
+  const double depth = ratio * kD;           // 35.1 m, rim crest to floor
+  const double rim = depth * 0.036 / 0.196;  // 6.45 m above the surroundings
   float lo = 1e9f, hi = -1e9f;
   double r_hi = 0;
   const GeoRaster& ras = t.raster;
@@ -98,12 +98,14 @@ TEST(TerrainProcedural, LoneFreshCraterHasItsDepthAndRimHeight) {
   const double tol = 0.4 * 0.5 * kRes * std::sqrt(2.0);
   EXPECT_NEAR(hi, rim, tol);
   EXPECT_NEAR(hi - lo, depth, tol);
-  EXPECT_NEAR(r_hi, 0.5 * kD, 1.5 * kRes);           // the rim crest is at r = R
+  EXPECT_NEAR(r_hi, 0.5 * kD, 1.5 * kRes);  // the rim crest is at r = R
   EXPECT_NEAR(t.craters[0].depth_m, depth, 1e-9);
   EXPECT_NEAR(t.craters[0].rim_height_m, rim, 1e-9);
   // Fassett-Thomson shape: half-way up the wall at r = 0.5.
   const double h_half = CalcCraterProfile(t.craters[0], 0.5);
-  const double p = [](double r) { return -0.22881 + 0.22753 * r + 0.08312 * r * r - 0.03950 * r * r * r; }(0.5);
+  const double p = [](double r) {
+    return -0.22881 + 0.22753 * r + 0.08312 * r * r - 0.03950 * r * r * r;
+  }(0.5);
   const double p0 = -0.22881, p1 = -0.22881 + 0.22753 + 0.08312 - 0.03950;
   EXPECT_NEAR(h_half, rim + depth * (p - p1) / (p1 - p0), 1e-9);
 }
@@ -149,9 +151,11 @@ TEST(TerrainProcedural, RockAreaFractionFollowsGolombekRapp) {
   }
   const double f03 = 0.1 * (std::exp(-q * 0.3) - std::exp(-q * 4.0));
   EXPECT_NEAR(f03, 0.0370, 0.0005);
-  // Poisson sampling error of the summed area: var = A * int a(D)^2 n(D) dD = A * int pi D^2/4 k q e^{-qD} dD.
+  // Poisson sampling error of the summed area: var = A * int a(D)^2 n(D) dD = A * int pi D^2/4 k q
+  // e^{-qD} dD.
   double var = 0;
-  for (double D = 0.3; D < 4.0; D += 1e-4) var += kPi * D * D / 4 * 0.1 * q * std::exp(-q * D) * 1e-4;
+  for (double D = 0.3; D < 4.0; D += 1e-4)
+    var += kPi * D * D / 4 * 0.1 * q * std::exp(-q * D) * 1e-4;
   const double sigma = std::sqrt(var / area);
   EXPECT_NEAR(a03 / area, f03, 3 * sigma);
   EXPECT_LT(3 * sigma, 0.01);  // the check is meaningful (sigma well below the 3.7 %)
@@ -283,8 +287,8 @@ TEST(TerrainProcedural, YamlLoads) {
 }
 
 TEST(TerrainProcedural, ShippedSiteConfigLoads) {
-  const auto cfg = LoadProceduralTerrainConfigFile(testing::SourceDir() /
-                                                   "data/terrain/procedural_site.yaml");
+  const auto cfg =
+      LoadProceduralTerrainConfigFile(testing::SourceDir() / "data/terrain/procedural_site.yaml");
   EXPECT_EQ(cfg.size_east_m, 2000.0);
   EXPECT_EQ(cfg.resolution_m, 1.0);
   EXPECT_EQ(cfg.site_lat_rad, 0.0);

@@ -34,8 +34,8 @@ inline ::testing::AssertionResult CheckTerrainProperties(const TerrainSource& t,
     if (!t.Covers(lat, lon)) continue;
     const double h = t.CalcHeight(lat, lon);
     if (!std::isfinite(h)) {
-      return ::testing::AssertionFailure() << t.description() << ": non-finite height at ("
-                                           << lat << ", " << lon << ")";
+      return ::testing::AssertionFailure()
+             << t.description() << ": non-finite height at (" << lat << ", " << lon << ")";
     }
     const Eigen::Vector3d n = t.CalcNormalEnu(lat, lon);
     if (!n.allFinite() || std::abs(n.norm() - 1.0) > kUnitTol || n.z() <= 0.0) {
@@ -53,9 +53,9 @@ inline ::testing::AssertionResult CheckTerrainProperties(const TerrainSource& t,
         Eigen::Vector3d(-(hE - hW) / (2 * ds), -(hN - hS) / (2 * ds), 1.0).normalized();
     const double angle = std::acos(std::clamp(fd.dot(n), -1.0, 1.0));
     if (angle > angle_tol_rad) {
-      return ::testing::AssertionFailure() << t.description() << ": normal " << n.transpose()
-                                           << " differs from finite differences " << fd.transpose()
-                                           << " by " << angle << " rad";
+      return ::testing::AssertionFailure()
+             << t.description() << ": normal " << n.transpose()
+             << " differs from finite differences " << fd.transpose() << " by " << angle << " rad";
     }
     ++checked;
   }

@@ -11,7 +11,7 @@
 namespace trnsim {
 namespace {
 
-constexpr double kExact_m = 1e-6;   // float storage of values of order 10 m
+constexpr double kExact_m = 1e-6;  // float storage of values of order 10 m
 constexpr double kDeg = kDegToRad;
 
 // A regional grid with posts every 0.01 deg from (lat 10, lon 20) north-down.
@@ -76,16 +76,19 @@ TEST(TerrainRaster, OutsideAndHolesAreNaN) {
   const GeoGrid g = SmallGrid();
   GeoRaster r = Fill(g, [](double, double) { return 5.0; });
   EXPECT_TRUE(std::isnan(r.Sample(g.lat_of_row(-0.5), g.lon_of_col(3), Interpolation::kBilinear)));
-  EXPECT_TRUE(std::isnan(r.Sample(g.lat_of_row(3), g.lon_of_col(g.cols - 0.5), Interpolation::kBilinear)));
+  EXPECT_TRUE(
+      std::isnan(r.Sample(g.lat_of_row(3), g.lon_of_col(g.cols - 0.5), Interpolation::kBilinear)));
   EXPECT_FALSE(r.Covers(g.lat_of_row(3), g.lon_of_col(-0.01)));
   EXPECT_TRUE(r.Covers(g.lat_of_row(g.rows - 1), g.lon_of_col(g.cols - 1)));
   r.at(10, 10) = std::numeric_limits<float>::quiet_NaN();
   r.Update();
   EXPECT_EQ(r.CountNoData(), 1);
-  EXPECT_TRUE(std::isnan(r.Sample(g.lat_of_row(10.3), g.lon_of_col(9.6), Interpolation::kBilinear)));
+  EXPECT_TRUE(
+      std::isnan(r.Sample(g.lat_of_row(10.3), g.lon_of_col(9.6), Interpolation::kBilinear)));
   EXPECT_TRUE(std::isnan(r.Sample(g.lat_of_row(10.3), g.lon_of_col(9.6), Interpolation::kBicubic)));
   // Two cells away only the bicubic outer ring sees the hole: falls back to bilinear.
-  EXPECT_NEAR(r.Sample(g.lat_of_row(11.5), g.lon_of_col(11.5), Interpolation::kBicubic), 5.0, kExact_m);
+  EXPECT_NEAR(r.Sample(g.lat_of_row(11.5), g.lon_of_col(11.5), Interpolation::kBicubic), 5.0,
+              kExact_m);
 }
 
 GeoGrid GlobalGrid() {  // like LDEM_4 at 1 deg: rows at 89.5..-89.5, cols at 0.5..359.5
@@ -131,7 +134,7 @@ TEST(TerrainRaster, PolesAreFiniteAndSingleValued) {
     const double n0 = r.Sample(kPi / 2, 0.0, in);
     ASSERT_TRUE(std::isfinite(n0));
     for (double lon : {-170.0, -90.0, 33.0, 180.0}) {
-      EXPECT_NEAR(r.Sample(kPi / 2, lon * kDeg, in), n0, 1e-9);   // one value at the pole
+      EXPECT_NEAR(r.Sample(kPi / 2, lon * kDeg, in), n0, 1e-9);  // one value at the pole
       EXPECT_TRUE(std::isfinite(r.Sample(-kPi / 2, lon * kDeg, in)));
       EXPECT_TRUE(std::isfinite(r.Sample(89.9 * kDeg, lon * kDeg, in)));
       EXPECT_TRUE(std::isfinite(r.Sample(90.3 * kDeg, lon * kDeg, in)));  // reflected
@@ -162,8 +165,8 @@ TEST(TerrainRaster, SphereReferenceConvertsToEllipsoidHeight) {
     const double H = -cn + std::sqrt(cn * cn - C.squaredNorm() + 1737500.0 * 1737500.0);
     EXPECT_NEAR(h, H, 1e-6) << lat_deg;
   }
-  EXPECT_NEAR(t.CalcHeight(0.0, 0.0), 100.0 - 1140.0, 1e-6);   // a - R = 1140 m at the equator
-  EXPECT_NEAR(t.CalcHeight(kPi / 2, 0.0), 100.0 - 600.0, 1e-6); // b - R = 600 m at the pole
+  EXPECT_NEAR(t.CalcHeight(0.0, 0.0), 100.0 - 1140.0, 1e-6);     // a - R = 1140 m at the equator
+  EXPECT_NEAR(t.CalcHeight(kPi / 2, 0.0), 100.0 - 600.0, 1e-6);  // b - R = 600 m at the pole
   EXPECT_EQ(t.ellipsoidal_raster(), nullptr);
 }
 

@@ -27,7 +27,8 @@ std::unique_ptr<RasterTerrain> CoarseGlobal() {
   GeoRaster r(g);
   for (int i = 0; i < g.rows; ++i) {
     for (int j = 0; j < g.cols; ++j) {
-      r.at(i, j) = static_cast<float>(300.0 * std::sin(3 * g.lon_of_col(j)) * std::cos(2 * g.lat_of_row(i)));
+      r.at(i, j) =
+          static_cast<float>(300.0 * std::sin(3 * g.lon_of_col(j)) * std::cos(2 * g.lat_of_row(i)));
     }
   }
   r.Update();
@@ -124,7 +125,8 @@ TEST(TerrainStack, NestedProceduralLayersAreContinuousAndExposed) {
   // Sampling the stack onto a grid (for meshes).
   const GeoRaster s = SampleTerrain(stack, MakeLocalGrid(5.0 * kDeg, 30.0 * kDeg, 200, 200, 10));
   EXPECT_EQ(s.CountNoData(), 0);
-  EXPECT_NEAR(s.at(10, 10), stack.CalcHeight(s.grid().lat_of_row(10), s.grid().lon_of_col(10)), 1e-3);
+  EXPECT_NEAR(s.at(10, 10), stack.CalcHeight(s.grid().lat_of_row(10), s.grid().lon_of_col(10)),
+              1e-3);
   EXPECT_TRUE(testing::CheckTerrainProperties(
       stack, 400, [&](double lat, double lon) { return stack.CalcResolutionAt(lat, lon); }));
 }
@@ -187,7 +189,8 @@ TEST(TerrainStack, ConfigErrorsNameFileLineAndKey) {
   auto local = GenerateProceduralTerrain(Region(600.0, 3.0, 10.0, 9));
   WriteDem(local.raster, dir / "local.tif");
   // A site outside a DEM layer.
-  std::string m = StackError(dir, "terrain:\n  site: {lat_deg: -20, lon_deg: 30}\n  layers:\n    - dem: local.tif\n");
+  std::string m = StackError(
+      dir, "terrain:\n  site: {lat_deg: -20, lon_deg: 30}\n  layers:\n    - dem: local.tif\n");
   EXPECT_NE(m.find("bad.yaml:4"), std::string::npos) << m;
   EXPECT_NE(m.find("terrain.layers[0].dem"), std::string::npos) << m;
   EXPECT_NE(m.find("outside DEM"), std::string::npos) << m;
@@ -212,7 +215,8 @@ TEST(TerrainStack, ConfigErrorsNameFileLineAndKey) {
 
 TEST(TerrainStack, Ldem4BaseWithProceduralSite) {
   TRNSIM_REQUIRE_SHARED_DATA("LDEM_4.IMG");
-  TerrainStack stack(LoadDem(testing::SharedDataDir() / "moon" / "LDEM_4.LBL", Interpolation::kBicubic));
+  TerrainStack stack(
+      LoadDem(testing::SharedDataDir() / "moon" / "LDEM_4.LBL", Interpolation::kBicubic));
   stack.AddLayer(MakeProceduralTerrainSource(Region(2000.0, 4.0, 0.0, 5)), {BlendMode::kAdd, 0.0});
   const double lat = 5.0 * kDeg, lon = 30.0 * kDeg;
   // Procedural detail rides on the LOLA surface: within its relief of the base.
