@@ -6,6 +6,7 @@
 
 #include "core/frames.h"
 #include "env/moon.h"
+#include "env/procedural.h"
 #include "tests/render/terrain_doubles.h"
 #include "tests/test_util.h"
 
@@ -200,6 +201,64 @@ TEST(TerrainRayMarcher, OriginBelowSurfaceHitsAtZeroRange) {
   const RayHit hit = marcher.CastRay(ray);
   ASSERT_TRUE(hit.hit);
   EXPECT_EQ(hit.range_m, 0.0);
+}
+
+}  // namespace
+}  // namespace trnsim
+
+namespace trnsim {
+namespace {
+
+// Rough procedural terrain (craters, rocks, fBm at 1 m): slant and grazing rays
+// find the same first crossing as a dense scan at a tenth of the resolution.
+TEST(TerrainRayMarcher, ProceduralTerrainMatchesDenseScan) {
+  ProceduralTerrainConfig c;
+  c.site_lat_rad = 0.0;
+  c.site_lon_rad = 0.0;
+  c.size_east_m = c.size_north_m = 600.0;
+  c.resolution_m = 1.0;
+  c.seed = 11;
+  c.rocks.k = 0.1;  // dense rocks: steep 1 m features
+  const auto terrain = MakeProceduralTerrainSource(c);
+  const TerrainRayMarcher marcher(*terrain);
+  const Ellipsoid& e = Ellipsoid::Moon();
+  const double a = e.a();
+  int hits = 0;
+  for (double tilt_deg : {0.0, 30.0, 60.0, 75.0, 82.0, 86.0}) {
+    for (double az_deg : {0.0, 45.0, 100.0, 190.0, 280.0}) {
+      // Start 40 m up, 150 m west of the centre, looking across the patch.
+      const double lat0 = 0.0, lon0 = -150.0 / a;
+      const double h0 = terrain->CalcHeight(lat0, lon0) + 40.0;
+      Ray ray;
+      ray.origin_M = e.CalcCartesian({lat0, lon0, h0});
+      ray.dir_M = TiltedDown(lat0, lon0, tilt_deg * kDegToRad, az_deg * kDegToRad);
+      ray.max_range_m = 350.0;  // stay inside the 600 m patch
+      const RayHit hit = marcher.CastRay(ray);
+      // Dense scan to max range.
+      auto f = [&](double s) {
+        return marcher.CalcHeightAboveTerrain(ray.origin_M + s * ray.dir_M);
+      };
+      // Leaving the patch (NaN heights) is a miss, as for the marcher.
+      double s = 0.0;
+      const double step = 0.1;
+      double f_next = f(step);
+      while (s + step <= ray.max_range_m && f_next > 0.0) {
+        s += step;
+        f_next = f(s + step);
+      }
+      const bool scan_hit = s + step <= ray.max_range_m && f_next <= 0.0;
+      ASSERT_EQ(hit.hit, scan_hit) << "tilt " << tilt_deg << " az " << az_deg;
+      if (!scan_hit) continue;
+      double lo = s, hi = s + step;
+      for (int i = 0; i < 60; ++i) {
+        const double mid = 0.5 * (lo + hi);
+        (f(mid) > 0.0 ? lo : hi) = mid;
+      }
+      EXPECT_NEAR(hit.range_m, hi, kRangeTol_m) << "tilt " << tilt_deg << " az " << az_deg;
+      ++hits;
+    }
+  }
+  EXPECT_GE(hits, 18);
 }
 
 }  // namespace
