@@ -18,3 +18,4 @@ trnsim_add_bench(terrain SOURCES terrain_bench.cpp LIBS trnsim::env trnsim::core
 trnsim_add_bench(sensors SOURCES sensors_bench.cpp LIBS trnsim::sensors)
 # --- lidar benchmarks ---
 # --- camera benchmarks ---
+trnsim_add_bench(camera SOURCES camera_bench.cpp LIBS trnsim::render)

@@ -330,19 +330,17 @@ void main() {
 }
 )GLSL";
 
-const char* kMainFsHead = R"GLSL(#version 450 core
+const char* kMainFsHead = R"GLSL(
 in vec3 v_rel_L;
 in vec3 v_normal_L;
 in vec3 v_shadow;
 in float v_depth;
 in vec2 v_albedo_uv;
 uniform vec3 u_to_sun_L;
-uniform int u_model;
 uniform vec4 u_hapke;
 uniform float u_inv_rstd;
 uniform float u_ambient;
 uniform float u_albedo_const;
-uniform int u_has_albedo;
 uniform int u_shadows;
 uniform float u_shadow_bias;
 uniform sampler2DShadow u_shadow_map;
@@ -363,8 +361,13 @@ void main() {
     float bias = u_shadow_bias * (1.0 + min(tan_t, 10.0));
     vis = texture(u_shadow_map, vec3(v_shadow.xy, v_shadow.z - bias));
   }
-  float albedo = u_has_albedo != 0 ? texture(u_albedo_map, v_albedo_uv).r : u_albedo_const;
-  float r = trnsimReflectance(u_model, mu0, mu, cos_g, u_hapke) * u_inv_rstd;
+#if TRNSIM_HAS_ALBEDO
+  float albedo = texture(u_albedo_map, v_albedo_uv).r;
+#else
+  float albedo = u_albedo_const;
+#endif
+  // The model is a compile-time constant: the other models' code is folded away.
+  float r = trnsimReflectance(TRNSIM_MODEL, mu0, mu, cos_g, u_hapke) * u_inv_rstd;
   o_color = vec4(albedo * (vis * r + u_ambient), vis, v_depth, 1.0);
 }
 )GLSL";
@@ -479,8 +482,15 @@ class EglGlRenderer final : public GlRenderer {
                                   config_.shadow_map_size, max_texture_size_));
     }
 
-    main_program_ = LinkProgram(kMainVs, std::string(kMainFsHead) + PhotometryGlsl() + kMainFsBody,
-                                "camera pass");
+    for (PhotometricModel m : {PhotometricModel::kLambert, PhotometricModel::kLommelSeeliger,
+                               PhotometricModel::kLunarLambert, PhotometricModel::kHapke}) {
+      main_programs_[static_cast<size_t>(m)] = LinkProgram(
+          kMainVs,
+          fmt::format("#version 450 core\n#define TRNSIM_MODEL {}\n#define TRNSIM_HAS_ALBEDO {}\n",
+                      static_cast<int>(m), has_albedo_ ? 1 : 0) +
+              kMainFsHead + PhotometryGlsl() + kMainFsBody,
+          "camera pass");
+    }
     shadow_program_ = LinkProgram(kShadowVs, kShadowFs, "shadow pass");
     bare_program_ = LinkProgram(kBareVs, kBareFs, "bare draw");
     probe_program_ = LinkProgram(kProbeVs,
@@ -498,7 +508,7 @@ class EglGlRenderer final : public GlRenderer {
     } catch (...) {
       return;
     }
-    glDeleteProgram(main_program_);
+    for (GLuint p : main_programs_) glDeleteProgram(p);
     glDeleteProgram(shadow_program_);
     glDeleteProgram(bare_program_);
     glDeleteProgram(probe_program_);
@@ -534,41 +544,40 @@ class EglGlRenderer final : public GlRenderer {
     glClearBufferfv(GL_DEPTH, 0, &clear_depth);
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_GREATER);
-    glUseProgram(main_program_);
-    SetViewUniforms(main_program_, view, f);
     const PhotometryConfig& ph = lighting.photometry;
-    glUniform3fv(Loc(main_program_, "u_to_sun_L"), 1, f.to_sun_L.cast<float>().eval().data());
-    glUniform1i(Loc(main_program_, "u_model"), static_cast<int>(ph.model));
-    glUniform4f(Loc(main_program_, "u_hapke"), static_cast<float>(ph.hapke.single_scattering_albedo),
+    const GLuint program = main_programs_[static_cast<size_t>(ph.model)];
+    glUseProgram(program);
+    SetViewUniforms(program, view, f);
+    glUniform3fv(Loc(program, "u_to_sun_L"), 1, f.to_sun_L.cast<float>().eval().data());
+    glUniform4f(Loc(program, "u_hapke"), static_cast<float>(ph.hapke.single_scattering_albedo),
                 static_cast<float>(ph.hapke.opposition_amplitude),
                 static_cast<float>(ph.hapke.opposition_width),
                 static_cast<float>(ph.hapke.asymmetry));
-    glUniform1f(Loc(main_program_, "u_inv_rstd"),
+    glUniform1f(Loc(program, "u_inv_rstd"),
                 static_cast<float>(1.0 / CalcStandardReflectance(ph)));
-    glUniform1f(Loc(main_program_, "u_ambient"), static_cast<float>(ph.ambient));
-    glUniform1f(Loc(main_program_, "u_albedo_const"), static_cast<float>(ph.albedo));
-    glUniform1i(Loc(main_program_, "u_has_albedo"), has_albedo_ ? 1 : 0);
+    glUniform1f(Loc(program, "u_ambient"), static_cast<float>(ph.ambient));
+    glUniform1f(Loc(program, "u_albedo_const"), static_cast<float>(ph.albedo));
     if (has_albedo_) {
-      glUniform2f(Loc(main_program_, "u_albedo_uv_scale"),
+      glUniform2f(Loc(program, "u_albedo_uv_scale"),
                   static_cast<float>(1.0 / (albedo_.spacing_m * albedo_.cols)),
                   static_cast<float>(1.0 / (albedo_.spacing_m * albedo_.rows)));
     }
-    glUniform1i(Loc(main_program_, "u_shadows"), shadows ? 1 : 0);
-    glUniform1f(Loc(main_program_, "u_shadow_bias"), static_cast<float>(f.shadow_bias_depth));
-    glUniform1f(Loc(main_program_, "u_normal_offset_m"),
+    glUniform1i(Loc(program, "u_shadows"), shadows ? 1 : 0);
+    glUniform1f(Loc(program, "u_shadow_bias"), static_cast<float>(f.shadow_bias_depth));
+    glUniform1f(Loc(program, "u_normal_offset_m"),
                 static_cast<float>(shadows ? 0.75 * f.shadow_texel_m : 0.0));
-    glUniformMatrix3fv(Loc(main_program_, "u_R_SL"), 1, GL_FALSE, ToFloat(f.R_SL).data());
-    glUniform4fv(Loc(main_program_, "u_shadow_xy"), 1, f.shadow_xy.data());
-    glUniform2fv(Loc(main_program_, "u_shadow_z"), 1, f.shadow_z.data());
+    glUniformMatrix3fv(Loc(program, "u_R_SL"), 1, GL_FALSE, ToFloat(f.R_SL).data());
+    glUniform4fv(Loc(program, "u_shadow_xy"), 1, f.shadow_xy.data());
+    glUniform2fv(Loc(program, "u_shadow_z"), 1, f.shadow_z.data());
     glActiveTexture(GL_TEXTURE0);
     glBindTexture(GL_TEXTURE_2D, shadow_tex_);
-    glUniform1i(Loc(main_program_, "u_shadow_map"), 0);
+    glUniform1i(Loc(program, "u_shadow_map"), 0);
     glActiveTexture(GL_TEXTURE1);
     glBindTexture(GL_TEXTURE_2D, albedo_tex_);
-    glUniform1i(Loc(main_program_, "u_albedo_map"), 1);
-    const GLint loc_rel_L = Loc(main_program_, "u_rel_L");
-    const GLint loc_rel_S = Loc(main_program_, "u_rel_S");
-    const GLint loc_uv0 = Loc(main_program_, "u_albedo_uv0");
+    glUniform1i(Loc(program, "u_albedo_map"), 1);
+    const GLint loc_rel_L = Loc(program, "u_rel_L");
+    const GLint loc_rel_S = Loc(program, "u_rel_S");
+    const GLint loc_uv0 = Loc(program, "u_albedo_uv0");
     glBindVertexArray(vao_);
     for (const DrawItem& d : f.visible) {
       const TileInfo& t = tiles_[d.tile];
@@ -907,24 +916,23 @@ class EglGlRenderer final : public GlRenderer {
       z_min = std::min(z_min, zs);
       z_max = std::max(z_max, zs);
     }
-    // Square texels.
+    // The map fits the receivers' footprint tightly (texels may be oblong).
     const Eigen::Vector2d c = xy.center();
-    const double half = 0.5 * std::max(xy.sizes().x(), xy.sizes().y()) * 1.01 + 1e-3;
+    const Eigen::Vector2d half = 0.5 * xy.sizes() * 1.01 + Eigen::Vector2d::Constant(1e-3);
     const int s = config_.shadow_map_size;
-    f.shadow_texel_m = 2.0 * half / s;
+    f.shadow_texel_m = 2.0 * half.maxCoeff() / s;
     // uv = (p - (c - half)) / (2 half)
-    const double a = 1.0 / (2.0 * half);
-    f.shadow_xy = Eigen::Vector4f(static_cast<float>(a), static_cast<float>(a),
-                                  static_cast<float>(-(c.x() - half) * a),
-                                  static_cast<float>(-(c.y() - half) * a));
+    const Eigen::Vector2d a(1.0 / (2.0 * half.x()), 1.0 / (2.0 * half.y()));
+    f.shadow_xy = Eigen::Vector4f(static_cast<float>(a.x()), static_cast<float>(a.y()),
+                                  static_cast<float>(-(c.x() - half.x()) * a.x()),
+                                  static_cast<float>(-(c.y() - half.y()) * a.y()));
     // depth = (z_max - z) / (z_max - z_min): 0 at the sun-most point.
     const double dz = std::max(z_max - z_min, 1e-3) * 1.001;
     z_max += 1e-3 * dz;
     f.shadow_z = Eigen::Vector2f(static_cast<float>(-1.0 / dz), static_cast<float>(z_max / dz));
     f.shadow_bias_depth = 1.0 * f.shadow_texel_m / dz;
     // Casters: tiles whose light-space footprint meets the map.
-    const Eigen::AlignedBox2d map_box(c - Eigen::Vector2d::Constant(half),
-                                      c + Eigen::Vector2d::Constant(half));
+    const Eigen::AlignedBox2d map_box(c - half, c + half);
     for (size_t i = 0; i < tiles_.size(); ++i) {
       Eigen::AlignedBox2d tb;
       tb.setEmpty();
@@ -1022,6 +1030,7 @@ class EglGlRenderer final : public GlRenderer {
     }
     glBindVertexArray(0);
     stats_.shadow_tiles_drawn = static_cast<int>(f.casters.size());
+    stats_.shadow_triangles = stats_.triangles;
     stats_.shadow_texel_m = f.shadow_texel_m;
     CheckGl("shadow pass");
   }
@@ -1037,7 +1046,8 @@ class EglGlRenderer final : public GlRenderer {
   int max_texture_size_ = 0;
 
   EglContext context_;
-  GLuint main_program_ = 0, shadow_program_ = 0, bare_program_ = 0, probe_program_ = 0;
+  std::array<GLuint, 4> main_programs_{};
+  GLuint shadow_program_ = 0, bare_program_ = 0, probe_program_ = 0;
   GLuint vao_ = 0, vbo_ = 0, ibo_ = 0;
   GLuint shadow_tex_ = 0, shadow_fbo_ = 0, albedo_tex_ = 0;
   GLuint fbo_ = 0, color_rb_ = 0, depth_rb_ = 0;

@@ -18,7 +18,7 @@
 // shared index buffer per level size); each Render() selects a level per tile
 // (TerrainMesh::SelectLevel), culls tiles outside the view frustum, draws a
 // sun shadow map (orthographic along the sun direction, fitted to the visible
-// tiles, shadow_map_size^2 texels, hardware 2x2 PCF) and then the camera pass,
+// tiles' footprint in the light's view, shadow_map_size^2 texels, hardware 2x2 PCF) and then the camera pass,
 // which writes I/F (photometry from PhotometryGlsl()), sun visibility and the
 // depth along the optical axis into an RGBA32F target that is read back.
 // Precision: tile origins relative to the camera (and to the light frame) are
@@ -69,6 +69,7 @@ class GlRenderer : public SceneRenderer {
     int tiles_drawn = 0;         ///< camera pass
     int64_t triangles = 0;       ///< camera pass
     int shadow_tiles_drawn = 0;  ///< shadow pass
+    int64_t shadow_triangles = 0;  ///< shadow pass
     double shadow_texel_m = 0.0;  ///< shadow map texel size
   };
   /// Statistics of the last Render() or DrawBare().

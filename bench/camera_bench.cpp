@@ -1,0 +1,172 @@
+// Camera rendering benchmarks (docs/performance.md, "Camera rendering"):
+// frames per second of the EGL renderer at 1024x1024 and 512x512 with sun
+// shadows, side by side in the same process with a bare EGL draw of the same
+// mesh (same level selection, culling, shadow pass and read-back, trivial
+// shaders), and the ray-cast reference image (Embree, one primary and one
+// shadow ray per pixel) of the same pose.
+//
+// Terrain: an analytic 2 km x 2 km site (hills, 30 paraboloid craters) meshed
+// at 2 m posts (1M posts, 64-quad tiles); camera 1 km above the site,
+// looking 20 deg off nadir, 30 deg field of view, sun 15 deg up (crater
+// floors in shadow).
+// Run with --benchmark_repetitions=5 --benchmark_report_aggregates_only=true.
+
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+#include <memory>
+
+#include "core/frames.h"
+#include "render/embree_scene.h"
+#include "render/gl_renderer.h"
+#include "render/raycast_renderer.h"
+#include "render/terrain_mesh.h"
+#include "tests/render/camera_test_terrains.h"
+
+namespace trnsim {
+namespace {
+
+const LandingFrame& Site() {
+  static const LandingFrame L(-8.0 * kDegToRad, 25.0 * kDegToRad);
+  return L;
+}
+
+double CrateredHills(double x, double y) {
+  double h = testing::SmoothHills(x, y);
+  for (int k = 0; k < 30; ++k) {
+    const double cx = -900.0 + 61.0 * ((k * 7) % 30), cy = -900.0 + 59.0 * ((k * 13) % 30);
+    const double R = 15.0 + 3.0 * (k % 11);
+    h += testing::ParaboloidCrater(x - cx, y - cy, R, 0.2 * R);
+  }
+  return h;
+}
+
+struct BenchScene {
+  testing::LocalFunctionTerrain terrain{Site(), CrateredHills, 1100.0, 1.0, "cratered hills"};
+  TerrainMesh mesh;
+  std::unique_ptr<GlRenderer> gl;
+  std::unique_ptr<EmbreeScene> embree;
+  BenchScene() : mesh(TerrainMesh::Build(terrain, Site(), MeshConfig())) {
+    gl = MakeGlRenderer(mesh, nullptr);
+    EmbreeSceneConfig ec;
+    ec.num_threads = 2;
+    embree = std::make_unique<EmbreeScene>(
+        terrain, PlanSceneLayers(terrain, Site(), {LocalLayerSpec{1024.0, 2.0}}, 0.0, 16'000'000),
+        ec);
+  }
+  static TerrainMeshConfig MeshConfig() {
+    TerrainMeshConfig c;
+    c.half_width_m = 1024.0;
+    c.finest_spacing_m = 2.0;
+    c.tile_quads = 64;
+    return c;
+  }
+};
+
+BenchScene& Scene() {
+  static BenchScene* s = new BenchScene();
+  return *s;
+}
+
+RenderView View(int size) {
+  RenderView v;
+  v.X_MC = Site().X_ML() * MakeViewPoseInL({0.0, -300.0, 1100.0}, 20.0 * kDegToRad, 0.0, 0.0);
+  v.width = v.height = size;
+  v.fx = v.fy = 0.5 * size / std::tan(15.0 * kDegToRad);
+  v.cx = v.cy = 0.5 * (size - 1);
+  v.near_m = 1.0;
+  return v;
+}
+
+RenderLighting Light() {
+  RenderLighting l;
+  const double az = 250.0 * kDegToRad, el = 15.0 * kDegToRad;
+  l.to_sun_M = Site().R_ML() * Eigen::Vector3d(std::sin(az) * std::cos(el),
+                                               std::cos(az) * std::cos(el), std::sin(el));
+  return l;
+}
+
+void BM_GlFrameWithShadows(benchmark::State& state) {
+  BenchScene& s = Scene();
+  const RenderView view = View(static_cast<int>(state.range(0)));
+  const RenderLighting light = Light();
+  int lit = 0;
+  for (auto _ : state) {
+    const RenderedImage img = s.gl->Render(view, light);
+    lit = img.CountLit();
+    benchmark::DoNotOptimize(img.radiance.data());
+  }
+  state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()),
+                                             benchmark::Counter::kIsRate);
+  state.counters["triangles"] = static_cast<double>(s.gl->last_stats().triangles);
+  state.counters["shadow_triangles"] = static_cast<double>(s.gl->last_stats().shadow_triangles);
+  state.counters["lit_fraction"] = static_cast<double>(lit) / (view.width * view.height);
+}
+
+void BM_BareEglDraw(benchmark::State& state) {
+  BenchScene& s = Scene();
+  const RenderView view = View(static_cast<int>(state.range(0)));
+  const bool shadow_pass = state.range(1) != 0;
+  const Eigen::Vector3d sun = Light().to_sun_M;
+  for (auto _ : state) benchmark::DoNotOptimize(s.gl->DrawBare(view, sun, shadow_pass));
+  state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()),
+                                             benchmark::Counter::kIsRate);
+}
+
+void BM_RayCastReference(benchmark::State& state) {
+  BenchScene& s = Scene();
+  const RenderView view = View(static_cast<int>(state.range(0)));
+  const RenderLighting light = Light();
+  RayCastRendererConfig rc;
+  rc.threads = 2;
+  RayCastRenderer ref(*s.embree, Site(), nullptr, rc);
+  RenderedImage img;
+  for (auto _ : state) {
+    img = ref.Render(view, light);
+    benchmark::DoNotOptimize(img.radiance.data());
+  }
+  state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()),
+                                             benchmark::Counter::kIsRate);
+  // Agreement of the EGL frame with this reference (same pose and lighting).
+  const RenderedImage gl = s.gl->Render(view, light);
+  double worst_depth = 0.0, sum2 = 0.0;
+  int lit = 0;
+  std::vector<double> abs_err;
+  for (size_t i = 0; i < img.depth_m.size(); ++i) {
+    if (!std::isfinite(img.depth_m[i]) || !std::isfinite(gl.depth_m[i])) continue;
+    worst_depth = std::max(worst_depth, std::abs(double{gl.depth_m[i]} - img.depth_m[i]) /
+                                            img.depth_m[i]);
+    if (img.visibility[i] > 0.5f && gl.visibility[i] > 0.5f) {
+      const double e = (gl.radiance[i] - img.radiance[i]) / img.radiance[i];
+      sum2 += e * e;
+      abs_err.push_back(std::abs(e));
+      ++lit;
+    }
+  }
+  // Median and 95th percentile: the RMS is dominated by crater rims, where
+  // Embree's bilinear-patch normals and the mesh's terrain normals differ.
+  std::sort(abs_err.begin(), abs_err.end());
+  if (!abs_err.empty()) {
+    state.counters["if_p50_rel"] = abs_err[abs_err.size() / 2];
+    state.counters["if_p95_rel"] = abs_err[abs_err.size() * 95 / 100];
+  }
+  state.counters["depth_max_rel"] = worst_depth;
+  state.counters["if_rms_rel"] = lit > 0 ? std::sqrt(sum2 / lit) : -1.0;
+}
+
+BENCHMARK(BM_GlFrameWithShadows)->Arg(1024)->Arg(512)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_BareEglDraw)
+    ->Args({1024, 1})
+    ->Args({512, 1})
+    ->Args({1024, 0})
+    ->Args({512, 0})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_RayCastReference)->Arg(1024)->Arg(512)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+}  // namespace trnsim
+
+BENCHMARK_MAIN();
