@@ -249,7 +249,7 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
   // --- summaries ---
   nlohmann::json events = nlohmann::json::array();
   for (const auto& e : fr.events) events.push_back(EventJson(e));
-  WriteFileAtomically(out_dir / "events.json", nlohmann::json({{"events", events}}).dump(2) + "\n");
+  WriteFileAtomically(out_dir / "events.json", events.dump(2) + "\n");
 
   js["outcome"] = OutcomeToString(fr.outcome);
   js["reason"] = fr.reason;

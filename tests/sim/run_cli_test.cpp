@@ -75,6 +75,32 @@ TEST(RunCli, NominalLsamWritesEveryOutputAndLands) {
             "t_s,phase,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,east_m,north_m,up_m,lat_deg,lon_deg,altitude_m,"
             "height_m,speed_mps,mass_kg,thrust_n,throttle");
   EXPECT_NE(ReadTextFile(dir / "run.log").find("targeter iter"), std::string::npos);
+  const auto ev = ReadJson(dir / "events.json");
+  ASSERT_TRUE(ev.is_array());
+  EXPECT_EQ(ev.size(), 5u);
+}
+
+TEST(RunCli, EmbeddedNominalRunsIntoRunNominalWithPlots) {
+  const fs::path dir = testing::MakeTempDir("embedded");
+  const auto r = testing::RunCli("--help >/dev/null; cd '" + dir.string() + "' && '" TRNSIM_CLI_PATH "' run");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(ReadJson(dir / "run-nominal/summary.json")["outcome"], "landed");
+  EXPECT_TRUE(fs::exists(dir / "run-nominal/plots/altitude.png")) << r.output;
+  EXPECT_TRUE(fs::exists(dir / "run-nominal/plots/topo_map.png")) << r.output;
+}
+
+TEST(RunCli, OptimizerModeSavesPropellantAgainstTheNominal) {
+  const fs::path dir = testing::MakeTempDir("opt");
+  const fs::path sc = Variant(dir, "peak_throttle: 0.99", "peak_throttle: 0.99\n  optimize_propellant: true\n  optimize_iterations: 6");
+  const auto r = testing::RunCli("run " + sc.string() + " --no-plots --out " + (dir / "out").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto s = ReadJson(dir / "out/summary.json");
+  EXPECT_EQ(s["outcome"], "landed");
+  const auto& o = s["targeting"]["optimizer"];
+  ASSERT_TRUE(o.is_object());
+  EXPECT_GT(o["saving_kg"].get<double>(), 0.0);
+  EXPECT_LE(o["peak_throttle"].get<double>(), 1.0 + 1e-6);
+  EXPECT_NE(r.output.find("saving"), std::string::npos);
 }
 
 TEST(RunCli, TwoRunsProduceIdenticalBytes) {
