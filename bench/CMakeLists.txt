@@ -14,6 +14,7 @@ trnsim_add_bench(gravity SOURCES gravity_bench.cpp LIBS trnsim::env trnsim::core
 # --- terrain benchmarks ---
 trnsim_add_bench(terrain SOURCES terrain_bench.cpp LIBS trnsim::env trnsim::core)
 # --- descent benchmarks ---
+trnsim_add_bench(descent SOURCES descent_bench.cpp LIBS trnsim::sim)
 # --- sensors benchmarks ---
 trnsim_add_bench(sensors SOURCES sensors_bench.cpp LIBS trnsim::sensors)
 # --- lidar benchmarks ---
