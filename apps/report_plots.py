@@ -105,12 +105,20 @@ def save(fig, plots_dir, name):
 
 
 def mark_events(ax, events, t_min, t_max, label=True):
-    for name, t in events:
+    # Labels closer than 3 % of the span to the previous one are merged into it.
+    min_gap = 0.03 * max(t_max - t_min, 1e-9)
+    groups = []  # [time of the first event, [names]]
+    for name, t in sorted(events, key=lambda e: e[1]):
         if t_min <= t <= t_max:
             ax.axvline(t, color="0.4", lw=0.8, ls="--")
-            if label:
-                ax.text(t, 0.98, " " + name, transform=ax.get_xaxis_transform(), rotation=90,
-                        va="top", ha="left", fontsize=7, color="0.3")
+            if groups and t - groups[-1][0] < min_gap:
+                groups[-1][1].append(name)
+            else:
+                groups.append([t, [name]])
+    if label:
+        for t, names in groups:
+            ax.text(t, 0.98, " " + ", ".join(names), transform=ax.get_xaxis_transform(),
+                    rotation=90, va="top", ha="left", fontsize=7, color="0.3")
 
 
 def no_data(ax, message):
@@ -127,7 +135,7 @@ def plot_altitude(traj, events, plots_dir):
     ax.set_title("Altitude and height above the surface")
     if len(t):
         mark_events(ax, events, t.min(), t.max())
-    ax.legend(loc="upper right", fontsize=8)
+    ax.legend(loc="lower left", fontsize=8)
     ax.grid(True, alpha=0.3)
     # Powered descent: from PDI (or the start) to the end, in metres.
     t0 = next((te for n, te in events if n == "pdi"), t.min() if len(t) else 0.0)
@@ -140,7 +148,7 @@ def plot_altitude(traj, events, plots_dir):
     ax.set_title("Powered descent")
     if sel.any():
         mark_events(ax, events, t[sel].min(), t[sel].max())
-    ax.legend(loc="upper right", fontsize=8)
+    ax.legend(loc="lower left", fontsize=8)
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
     save(fig, plots_dir, "altitude")
