@@ -18,5 +18,6 @@ trnsim_add_bench(descent SOURCES descent_bench.cpp LIBS trnsim::sim)
 # --- sensors benchmarks ---
 trnsim_add_bench(sensors SOURCES sensors_bench.cpp LIBS trnsim::sensors)
 # --- lidar benchmarks ---
+trnsim_add_bench(lidar SOURCES lidar_bench.cpp LIBS trnsim::sensors embree)
 # --- camera benchmarks ---
 trnsim_add_bench(camera SOURCES camera_bench.cpp LIBS trnsim::render)

@@ -155,9 +155,10 @@ bool Solve3(const Eigen::Vector3d& c0, const Eigen::Vector3d& c1, const Eigen::V
   const Eigen::Vector3d c12 = c1.cross(c2);
   const double det = c0.dot(c12);
   if (!(std::abs(det) > 1e-300)) return false;
-  (*x)[0] = b.dot(c12) / det;
-  (*x)[1] = c0.dot(b.cross(c2)) / det;
-  (*x)[2] = c0.dot(c1.cross(b)) / det;
+  const double inv = 1.0 / det;
+  (*x)[0] = b.dot(c12) * inv;
+  (*x)[1] = c0.dot(b.cross(c2)) * inv;
+  (*x)[2] = c0.dot(c1.cross(b)) * inv;
   return true;
 }
 
@@ -186,6 +187,8 @@ EmbreeSceneConfig LoadEmbreeSceneConfig(const ConfigNode& node) {
   } catch (const std::invalid_argument& e) {
     node.Fail("surface", e.what());
   }
+  node.Read("refine_tolerance_m", &c.refine_tolerance_m);
+  node.CheckRange("refine_tolerance_m", c.refine_tolerance_m, 0.0, 10.0);
   node.Read("geodetic_patch_min_spacing_m", &c.geodetic_patch_min_spacing_m);
   node.CheckPositive("geodetic_patch_min_spacing_m", c.geodetic_patch_min_spacing_m);
   node.Read("num_threads", &c.num_threads);
@@ -595,13 +598,22 @@ bool EmbreeScene::Impl::SolveBilinear(const Layer& L, int r, int c, const Eigen:
       Pb = E2 + *a * Q;
     }
     const Eigen::Vector3d F = P - o - *s * d;
+    if (it > 0 && F.squaredNorm() < 1e-18) {  // |F| < 1 nm: converged
+      *n = Pa.cross(Pb);
+      return true;
+    }
     Eigen::Vector3d x;
     if (!Solve3(Pa, Pb, -d, -F, &x)) return false;
     *a += x[0];
     *b += x[1];
     *s += x[2];
     if (!std::isfinite(*s) || std::abs(*a) > 4 || std::abs(*b) > 4) return false;
-    if (std::abs(x[2]) < 1e-7 && std::abs(x[0]) < 1e-9 && std::abs(x[1]) < 1e-9) {
+    // Newton converges quadratically from Embree's hit: the error left after a
+    // step of size |x| is ~ kappa |x|^2 (kappa ~ the patch's twist per cell,
+    // < 1), and the quasi-Newton geodetic patch contracts by ~e^2 per step, so
+    // a step below 1e-4 (m, and cells) leaves < 1e-7 m: accept without another
+    // evaluation.
+    if (std::abs(x[2]) < 1e-4 && std::abs(x[0]) < 1e-4 && std::abs(x[1]) < 1e-4) {
       *n = Pa.cross(Pb);
       return true;
     }
@@ -659,9 +671,29 @@ bool EmbreeScene::Impl::Refine(const Ray& ray, const Eigen::Vector3d& d, unsigne
   double s = tfar;
   Eigen::Vector3d n;
   bool ok = false;
-  for (int hop = 0; hop < 4; ++hop) {
-    if (L.IsHole(r, c)) break;
+  // Skip the refinement when Embree's float answer is already good enough:
+  // its range error is a few float ulps of the coordinates (|o_G| + range),
+  // magnified at grazing incidence; the bilinear surface also differs from
+  // Embree's triangles by at most a quarter of the cell's twist.
+  if (config.refine_tolerance_m > 0.0 && !L.geodetic_patch) {
+    const Eigen::Vector3d ng_d = ng.cast<double>();
+    const double cos_inc = std::abs(ng_d.dot(d)) / ng_d.norm();
+    double bound = 4.0 * 5.97e-8 * ((o - p_MG_M).norm() + tfar) / std::max(cos_inc, 0.05);
     if (config.surface == SurfaceModel::kBilinear) {
+      bound += 0.25 * std::abs(L.h[L.idx(r, c)] - L.h[L.idx(r, c + 1)] - L.h[L.idx(r + 1, c)] +
+                               L.h[L.idx(r + 1, c + 1)]);
+    }
+    if (bound < config.refine_tolerance_m) {
+      n = ng_d;
+      ok = true;
+    }
+  }
+  // Coarse cells always refine on the geodetic patch: their triangles are
+  // chords that sag below the curved surface (7 cm for 1 km cells).
+  const bool bilinear = config.surface == SurfaceModel::kBilinear || L.geodetic_patch;
+  for (int hop = 0; hop < 4 && !ok; ++hop) {
+    if ((hop > 0 || t.has_holes) && L.IsHole(r, c)) break;
+    if (bilinear) {
       double a = fu, b = fv, ss = tfar;
       if (SolveBilinear(L, r, c, o, d, &ss, &a, &b, &n)) {
         constexpr double kTol = 1e-9;
@@ -898,6 +930,10 @@ void EmbreeScene::CastRays(const std::vector<Ray>& rays, std::vector<RayHit>* hi
   for (int i = 1; i < num_threads; ++i) pool.emplace_back(work);
   work();
   for (std::thread& t : pool) t.join();
+}
+
+void EmbreeScene::set_num_threads(int num_threads) {
+  impl_->config.num_threads = std::max(1, num_threads);
 }
 
 const EmbreeSceneStats& EmbreeScene::stats() const { return impl_->stats; }

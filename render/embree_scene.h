@@ -21,16 +21,20 @@
 // layer, on the surface); vertices are computed in double and only then
 // cast to float. Embree's hit only locates the cell: the final range is solved
 // in double on the surface of that cell ("refinement"):
-//   - kBilinear (default): the surface every bilinear lat/lon raster defines,
+//   - kBilinear: the surface every bilinear lat/lon raster defines,
 //     h linear in latitude and in longitude inside a cell (env/geo_raster.h's
 //     bilinear interpolation), intersected by Newton's method in (range, u, v).
 //     Cells finer than `geodetic_patch_min_spacing_m` use the bilinear patch of
 //     the four Cartesian corner points (it differs from the geodetic patch by
 //     the cell's sagitta, < 0.1 mm there); coarser cells use the exact geodetic
 //     patch (P = Cartesian(lat(v), lon(u), h(u, v))).
-//   - kTriangles: the triangle Embree hit, re-intersected in double.
-// Either way the result does not depend on float rounding: < 1e-6 m for rays
-// that hit the modelled surface, wherever they start. If the Newton step leaves
+//   - kTriangles (default): the triangle Embree hit, re-intersected in double
+//     (cells coarser than geodetic_patch_min_spacing_m still use the geodetic
+//     patch: their triangles are chords sagging below the curved surface).
+// Either way the result does not depend on float rounding (< 1e-6 m for rays
+// that hit the modelled surface, wherever they start) except where Embree's
+// float answer is provably within refine_tolerance_m (default 1 mm) already:
+// then it is kept, which saves the refinement for most rays near o_G. If the Newton step leaves
 // the cell it continues in the neighbour (up to a few hops).
 //
 // A miss is a value (RayHit::hit == false). Albedo is NaN (TerrainSource has
@@ -65,7 +69,15 @@ struct EmbreeSceneConfig {
   bool robust = true;
   /// Cells per tile side (one Embree grid geometry per tile); <= 32766.
   int tile_cells = 256;
-  SurfaceModel surface = SurfaceModel::kBilinear;
+  /// Default kTriangles: Embree's own surface, refined in double only where
+  /// float rounding could exceed refine_tolerance_m; kBilinear matches the
+  /// rasters' bilinear interpolation (and so the ray-march) exactly, for ~25 %
+  /// more time per ray on rough terrain.
+  SurfaceModel surface = SurfaceModel::kTriangles;
+  /// Embree's float hit is kept when its error bound (4 float ulps of
+  /// |o_G| + range over the cosine of incidence, plus a quarter of the cell's
+  /// twist for kBilinear) is below this; 0 refines every hit.
+  double refine_tolerance_m = 1e-3;
   /// Cells coarser than this use the exact geodetic patch in the refinement.
   double geodetic_patch_min_spacing_m = 50.0;
   /// Threads used by CastRays (1 = the calling thread only).
@@ -136,6 +148,9 @@ class EmbreeScene : public RayCaster {
   void CastRays(const std::vector<Ray>& rays, std::vector<RayHit>* hits) const override;
   /// Same with an explicit thread count (benchmarks).
   void CastRays(const std::vector<Ray>& rays, std::vector<RayHit>* hits, int num_threads) const;
+
+  /// Threads used by CastRays(rays, hits) from now on (>= 1).
+  void set_num_threads(int num_threads);
 
   const EmbreeSceneStats& stats() const;
   const EmbreeSceneConfig& config() const;

@@ -67,7 +67,9 @@ TEST(EmbreeScene, PlaneRangesAreExactToSubMillimetre) {
   for (SurfaceModel model : {SurfaceModel::kBilinear, SurfaceModel::kTriangles}) {
     EmbreeSceneConfig cfg;
     cfg.surface = model;
+    cfg.refine_tolerance_m = 0.0;  // refine every hit
     const EmbreeScene scene(plane, PlanSceneLayers(plane, L, {{2000.0, 4.0}}), cfg);
+    const EmbreeScene fast(plane, PlanSceneLayers(plane, L, {{2000.0, 4.0}}));  // defaults
     Rng rng(7);
     double max_err = 0.0;
     int hits = 0;
@@ -81,6 +83,7 @@ TEST(EmbreeScene, PlaneRangesAreExactToSubMillimetre) {
       ASSERT_TRUE(hit.hit) << i;
       ++hits;
       max_err = std::max(max_err, std::abs(hit.range_m - expect));
+      EXPECT_NEAR(fast.CastRay(ray).range_m, expect, kRangeTol_m);
       EXPECT_NEAR((hit.p_MQ_M - (ray.origin_M + expect * ray.dir_M)).norm(), 0.0, kRangeTol_m);
       EXPECT_GT(hit.normal_M.dot(L.R_ML() * n_L), 0.99999);
     }
@@ -228,7 +231,9 @@ TEST(EmbreeScene, PacketsAndThreadsAgreeWithSingleRays) {
   for (size_t i = 0; i < rays.size(); ++i) {
     ASSERT_TRUE(one[i].hit);
     EXPECT_EQ(one[i].range_m, two[i].range_m);  // bitwise: same path
-    EXPECT_NEAR(one[i].range_m, scene.CastRay(rays[i]).range_m, 1e-6);
+    // Packets and single rays may differ by float rounding where Embree's
+    // answer is kept (its bound is below refine_tolerance_m).
+    EXPECT_NEAR(one[i].range_m, scene.CastRay(rays[i]).range_m, 1e-4);
   }
 }
 
@@ -255,7 +260,9 @@ TEST(EmbreeScene, AgreesWithTheRayMarchOnOneMetreProceduralTerrain) {
   const std::vector<SceneLayer> layers = PlanSceneLayers(*terrain, L, {});
   ASSERT_EQ(layers.size(), 1u);
   EXPECT_EQ(layers[0].grid.rows, terrain->raster().rows());  // native posts
-  const EmbreeScene scene(*terrain, layers);
+  EmbreeSceneConfig cfg;
+  cfg.surface = SurfaceModel::kBilinear;
+  const EmbreeScene scene(*terrain, layers, cfg);
   const TerrainRayMarcher march(*terrain);
   Rng rng(21);
   double max_diff = 0.0;
@@ -282,7 +289,9 @@ TEST(EmbreeScene, TerrainStackLayersFromOrbitToTouchdown) {
                   {BlendMode::kAdd, 200.0});
   const std::vector<SceneLayer> layers = PlanSceneLayers(*stack, L, {}, 0.5);
   ASSERT_EQ(layers.size(), 2u);
-  const EmbreeScene scene(*stack, layers);
+  EmbreeSceneConfig cfg;
+  cfg.surface = SurfaceModel::kBilinear;
+  const EmbreeScene scene(*stack, layers, cfg);
   const TerrainRayMarcher march(*stack);
   // From 100 km straight down onto the site: the fine layer.
   Ray ray;

@@ -38,7 +38,7 @@ TEST(FlashLidar, RangesAndCloudsMatchAFlatPlane) {
   for (int i = 0; i < 32; i += 7) {
     for (int j = 0; j < 32; j += 5) {
       const Eigen::Vector3d d_M = X_MS.linear() * lidar.CalcPixelDirection(i, j);
-      EXPECT_NEAR(f.range_m[i * 32 + j], p.plane->Range(X_MS.translation(), d_M), 2e-5);
+      EXPECT_NEAR(f.range_m[i * 32 + j], p.plane->Range(X_MS.translation(), d_M), kRangeTol_m);
     }
   }
   for (size_t k = 0; k < f.points_M.size(); ++k) {
