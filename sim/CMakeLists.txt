@@ -13,3 +13,5 @@ trnsim_add_library(sim
 target_link_libraries(trnsim_sim
   PUBLIC trnsim::guidance trnsim::sensors trnsim::render trnsim::env trnsim::core
   PRIVATE nlohmann_json::nlohmann_json)
+# --- camera (camera area): the camera as a scheduled model ---
+target_sources(trnsim_sim PRIVATE camera_model.cpp)

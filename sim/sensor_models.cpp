@@ -7,6 +7,7 @@
 #include "sensors/altimeter.h"
 #include "sensors/sensor_log.h"
 #include "sensors/velocimeter.h"
+#include "sim/camera_model.h"  // camera area
 #include "sim/scheduler.h"
 
 namespace trnsim {
@@ -90,6 +91,7 @@ ScheduledModelRegistry MakeDefaultModelRegistry() {
     return std::make_unique<VelocimeterModel>(name, LoadVelocimeterConfig(cfg),
                                               ctx.streams->Stream(name));
   });
+  RegisterCameraModel(&r);  // camera area: sim/camera_model.h
   return r;
 }
 

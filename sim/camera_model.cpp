@@ -1,0 +1,156 @@
+#include "sim/camera_model.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <set>
+#include <vector>
+
+#include "core/errors.h"
+#include "core/output.h"
+#include "env/sun.h"
+#include "sensors/camera.h"
+
+namespace trnsim {
+
+namespace {
+
+class CameraModel final : public ScheduledModel {
+ public:
+  CameraModel(std::string name, CameraConfig config, std::set<FlightPhase> phases,
+              double max_height_m, double sun_az_rad, double sun_el_rad, Rng rng)
+      : name_(std::move(name)), config_(std::move(config)), phases_(std::move(phases)),
+        max_height_m_(max_height_m), sun_az_rad_(sun_az_rad), sun_el_rad_(sun_el_rad),
+        rng_(rng), period_(SimTime::PeriodOfRate(config_.rate_hz)) {}
+
+  std::string name() const override { return name_; }
+  SimTime period() const override { return period_; }
+  bool RunsInPhase(FlightPhase phase) const override { return phases_.count(phase) > 0; }
+
+  void Update(SimTime t, const KinematicState& truth, const ModelContext& ctx) override {
+    if (ctx.terrain == nullptr || ctx.landing_frame == nullptr) return;
+    const double h = ctx.terrain->CalcHeightAboveTerrain(truth.p_MB_M);
+    if (!(h <= max_height_m_)) return;
+    const Ellipsoid& e = ctx.landing_frame->ellipsoid();
+    const Geodetic g = e.CalcGeodetic(truth.p_MB_M);
+    EnsureCamera(*ctx.terrain, g, std::max(h, 1.0));
+    // Nadir view in the local ENU frame at the vehicle.
+    const LandingFrame local(g.lat_rad, g.lon_rad, e);
+    const Eigen::Vector3d p_local = local.ToL(truth.p_MB_M);
+    const Eigen::Vector3d& rpy = config_.mounting.rpy_rad;
+    const Pose X_MC = local.X_ML() * MakeViewPoseInL(p_local, rpy[0], rpy[1], rpy[2]);
+    const Eigen::Vector3d to_sun_M =
+        CalcSunDirectionFromAzEl(*ctx.landing_frame, sun_az_rad_, sun_el_rad_);
+    frames_.push_back(camera_->CalcFrame(X_MC, to_sun_M, t, &rng_));
+    ++frames_taken_;
+    if (!frames_.back().valid) {
+      spdlog::debug("{}: frame at t = {:.3f} s flagged: {}", name_, t.seconds(),
+                    frames_.back().flag);
+    }
+  }
+
+  void Finish(const std::filesystem::path& out_dir) override {
+    if (out_dir.empty() || camera_ == nullptr) return;
+    std::string index = "t_s,valid,flag,valid_pixels,lit_pixels,image\n";
+    for (size_t k = 0; k < frames_.size(); ++k) {
+      const CameraFrame& f = frames_[k];
+      const CameraFramePaths paths =
+          SequenceFramePaths(out_dir / "images", name_, static_cast<int>(k), f.bits);
+      if (f.valid) {
+        WriteCameraFrame(*camera_, f, paths);
+      } else {
+        WriteFileAtomically(paths.sidecar, camera_->CalcSidecarJson(f));  // no image
+      }
+      index += fmt::format("{:.6f},{},\"{}\",{},{},{}\n", f.t.seconds(), f.valid ? 1 : 0, f.flag,
+                           f.valid_pixels, f.lit_pixels,
+                           f.valid ? paths.image.filename().string() : "");
+    }
+    WriteFileAtomically(out_dir / "sensors" / (name_ + ".csv"), index);
+    frames_.clear();
+  }
+
+  long samples() const override { return frames_taken_; }
+
+ private:
+  void EnsureCamera(const TerrainSource& terrain, const Geodetic& g, double h) {
+    const double ifov = 2.0 * std::tan(0.5 * config_.fov_rad) / config_.width;
+    const double native = config_.mesh.finest_spacing_m > 0 ? config_.mesh.finest_spacing_m
+                                                            : terrain.resolution_m();
+    const double spacing = std::max(native, 0.5 * h * ifov);
+    if (camera_ != nullptr) {
+      const Eigen::Vector3d p = mesh_frame_->ToL(
+          mesh_frame_->ellipsoid().CalcCartesian({g.lat_rad, g.lon_rad, 0.0}));
+      const bool moved = std::max(std::abs(p.x()), std::abs(p.y())) > 0.5 * config_.mesh.half_width_m;
+      const bool rescaled = h > 2.0 * mesh_height_m_ || h < 0.5 * mesh_height_m_;
+      if (!moved && !(rescaled && spacing != mesh_spacing_m_)) return;
+    }
+    mesh_frame_ = std::make_unique<LandingFrame>(g.lat_rad, g.lon_rad);
+    CameraConfig c = config_;
+    c.mesh.finest_spacing_m = spacing;
+    // Keep the frames already taken (they own their pixels); a new renderer and camera.
+    camera_ = std::make_unique<Camera>(c, MakeCameraRenderer(c, terrain, *mesh_frame_, nullptr, nullptr),
+                                       terrain, *mesh_frame_);
+    mesh_height_m_ = h;
+    mesh_spacing_m_ = spacing;
+    ++mesh_builds_;
+    spdlog::debug("{}: terrain mesh {} at ({:.4f}, {:.4f}) deg, {:.2f} m posts", name_,
+                  mesh_builds_, g.lat_rad * kRadToDeg, g.lon_rad * kRadToDeg, spacing);
+  }
+
+  std::string name_;
+  CameraConfig config_;
+  std::set<FlightPhase> phases_;
+  double max_height_m_;
+  double sun_az_rad_;
+  double sun_el_rad_;
+  Rng rng_;
+  SimTime period_;
+  std::unique_ptr<LandingFrame> mesh_frame_;
+  std::unique_ptr<Camera> camera_;
+  double mesh_height_m_ = 0.0;
+  double mesh_spacing_m_ = 0.0;
+  int mesh_builds_ = 0;
+  long frames_taken_ = 0;
+  std::vector<CameraFrame> frames_;
+};
+
+}  // namespace
+
+void RegisterCameraModel(ScheduledModelRegistry* registry) {
+  registry->Register("camera", [](const std::string& name, const ConfigNode& cfg,
+                                  const ModelBuildContext& ctx) -> std::unique_ptr<ScheduledModel> {
+    cfg.MarkUsed("type");
+    std::filesystem::path camera_path;
+    cfg.Require("camera");
+    cfg.ReadPath("camera", &camera_path);
+    CameraConfig camera = LoadCameraConfigFile(camera_path);
+    if (cfg.Has("rate_hz")) {
+      cfg.Read("rate_hz", &camera.rate_hz);
+      cfg.CheckRange("rate_hz", camera.rate_hz, 0.0, 1000.0, true);
+    }
+    std::vector<std::string> phase_names = {"braking", "approach"};
+    cfg.Read("phases", &phase_names);
+    std::set<FlightPhase> phases;
+    for (const std::string& p : phase_names) {
+      try {
+        phases.insert(StringToFlightPhase(p));
+      } catch (const std::invalid_argument& e) {
+        cfg.Fail("phases", e.what());
+      }
+    }
+    double max_height_m = 8000.0, az = 90.0 * kDegToRad, el = 20.0 * kDegToRad;
+    cfg.Read("max_height_m", &max_height_m);
+    cfg.CheckPositive("max_height_m", max_height_m);
+    cfg.ReadDegrees("sun_azimuth_deg", &az);
+    cfg.ReadDegrees("sun_elevation_deg", &el);
+    cfg.CheckRange("sun_elevation_deg", el * kRadToDeg, -90.0, 90.0);
+    cfg.Finish();
+    return std::make_unique<CameraModel>(name, std::move(camera), std::move(phases), max_height_m,
+                                         az, el, ctx.streams->Stream(name));
+  });
+}
+
+}  // namespace trnsim
