@@ -256,6 +256,25 @@ TEST(TerrainProcedural, GridGeometryAndProperties) {
   EXPECT_TRUE(testing::CheckTerrainProperties(*src, 300));
 }
 
+TEST(TerrainProcedural, RegionAcrossTheAntimeridian) {
+  ProceduralTerrainConfig c;
+  c.site_lat_rad = -30 * kDegToRad;
+  c.site_lon_rad = 180 * kDegToRad;
+  c.size_east_m = 2000;
+  c.size_north_m = 1000;
+  c.resolution_m = 4;
+  auto src = MakeProceduralTerrainSource(c);
+  const GeoBox b = src->bounds();
+  EXPECT_GT(b.lon_min_rad, b.lon_max_rad);  // the box wraps
+  EXPECT_TRUE(src->Covers(c.site_lat_rad, kPi));
+  EXPECT_TRUE(src->Covers(c.site_lat_rad, -kPi));
+  EXPECT_TRUE(src->Covers(c.site_lat_rad, -179.99 * kDegToRad));
+  EXPECT_TRUE(src->Covers(c.site_lat_rad, 179.99 * kDegToRad));
+  EXPECT_FALSE(src->Covers(c.site_lat_rad, -179.9 * kDegToRad));
+  EXPECT_EQ(src->CalcHeight(c.site_lat_rad, kPi), src->CalcHeight(c.site_lat_rad, -kPi));
+  EXPECT_TRUE(testing::CheckTerrainProperties(*src, 300));
+}
+
 constexpr const char* kYaml = R"(site_lat_deg: 1.0
 site_lon_deg: 2.0
 size_m: [500, 400]
