@@ -12,6 +12,7 @@
 #include "core/log.h"
 #include "core/output.h"
 #include "env/gravity.h"
+#include "render/embree_scene.h"  // lidar area
 #include "render/ray_march.h"
 #include "render/terrain_map.h"
 #include "sim/scheduler.h"
@@ -140,7 +141,10 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
   const LandingFrame L(sc.site_lat_rad, sc.site_lon_rad);
   const double site_h = terrain->CalcHeight(sc.site_lat_rad, sc.site_lon_rad);
   spdlog::info("site terrain height {:.2f} m", site_h);
-  const TerrainRayMarcher ray_caster(*terrain);
+  // lidar area: the sensors cast on the Embree scene of the terrain stack, built
+  // once per run (native posts of every layer; render/embree_scene.h); the
+  // ray-march (render/ray_march.h) stays as the cross-check in the tests.
+  const EmbreeScene ray_caster(*terrain, PlanSceneLayers(*terrain, L, {}));
 
   FlightWorld world;
   world.gravity = gravity.get();

@@ -26,6 +26,10 @@ TargetingConfig LoadTargetingConfig(const ConfigNode& node) {
   node.Read("optimize_max_throttle", &c.optimize_max_throttle);
   node.Read("optimize_min_ignition_throttle", &c.optimize_min_ignition_throttle);
   node.Read("optimize_iterations", &c.optimize_iterations);
+  node.Read("scan_start_fraction", &c.scan_start_fraction);
+  node.Read("scan_growth", &c.scan_growth);
+  node.CheckRange("scan_start_fraction", c.scan_start_fraction, 0.1, 1.0);
+  node.CheckRange("scan_growth", c.scan_growth, 1.001, 2.0);
   node.CheckRange("periapsis_altitude_m", c.periapsis_altitude_m, 1000.0, 200000.0);
   node.CheckRange("ignition_throttle", c.ignition_throttle, 0.05, 1.0);
   node.CheckRange("peak_throttle", c.peak_throttle, c.ignition_throttle, 1.0, true);
@@ -219,7 +223,7 @@ TargetingResult Solve(FlightSimulator& sim, const TargetingConfig& cfg, double u
   };
 
   // Scan from the short side: peak(T) > u_peak there (the engine saturates).
-  double T_lo = 0.7 * guess.braking_duration_s;
+  double T_lo = cfg.scan_start_fraction * guess.braking_duration_s;
   Outer lo = outer_eval(T_lo);
   // Too short for the ignition throttle at any PDI distance: lengthen.
   for (int k = 0; k < 12 && !lo.ok; ++k) {
@@ -234,7 +238,7 @@ TargetingResult Solve(FlightSimulator& sim, const TargetingConfig& cfg, double u
   double T_hi = T_lo;
   bool bracketed = false;
   for (int k = 0; k < 40 && lo.ok; ++k) {
-    T_hi = T_lo * 1.08;
+    T_hi = T_lo * cfg.scan_growth;
     hi = outer_eval(T_hi);
     if (!hi.ok) break;
     if (hi.g <= 0.0) {
@@ -299,6 +303,13 @@ TargetingResult Solve(FlightSimulator& sim, const TargetingConfig& cfg, double u
         "approach gate missed by {:.2f} m and {:.3f} m/s (limits {:.1f} m, {:.2f} m/s)", pos_err,
         vel_err, cfg.max_gate_position_error_m, cfg.max_gate_velocity_error_mps);
     return out;
+  }
+  if (const PhaseStats* br = best.flight.FindPhase(FlightPhase::kBraking);
+      br && br->min_throttle_demand_before_peak < 0.9 * br->first_throttle_demand) {
+    // The inefficient branch (see targeter.h): say so rather than fly it silently.
+    log(fmt::format("targeter{}: warning: the braking throttle sags to {:.3f} before its peak (the long, "
+                    "inefficient braking branch)",
+                    tag, br->min_throttle_demand_before_peak));
   }
   out.success = true;
   out.message = fmt::format("converged in {} iterations, {} trajectories; gate errors {:.3f} m, {:.4f} m/s",

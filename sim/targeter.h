@@ -59,6 +59,11 @@ struct TargetingConfig {
   double optimize_max_throttle = 1.0;
   double optimize_min_ignition_throttle = 0.40;
   int optimize_iterations = 12;
+  /// The braking-duration scan starts at this fraction of the guess and grows
+  /// by scan_growth per step (a warm start, e.g. the polish on the full
+  /// field, starts just below the previous solution).
+  double scan_start_fraction = 0.7;
+  double scan_growth = 1.08;
 };
 
 /// Reads `targeting:`; calls Finish().
