@@ -109,6 +109,7 @@ TEST(GlRenderer, DepthMatchesRayCastWithinHalfPercent) {
   }
   EXPECT_EQ(compared, view.width * view.height);  // the view is all terrain
   EXPECT_EQ(mismatched_valid, 0);
+  RecordProperty("worst_depth_rel", std::to_string(worst));
   EXPECT_LT(worst, kDepthRelTol);
   EXPECT_LT(worst, 1e-3);  // in practice much better than the requirement
 }
@@ -134,6 +135,7 @@ TEST(GlRenderer, IntensityMatchesRayCastShadingWithinTwoPercentRms) {
   }
   ASSERT_GT(lit, view.width * view.height / 2);
   const double rms = std::sqrt(sum2 / lit);
+  RecordProperty("intensity_rms_rel", std::to_string(rms));
   EXPECT_LT(rms, kIntensityRmsTol);
   // Shadow-map and shadow-ray masks differ only along shadow edges.
   EXPECT_LT(shadow_disagree, view.width * view.height / 50);
@@ -190,6 +192,7 @@ TEST(GlRenderer, CraterShadowEdgeMatchesAnalyticWithinOnePixel) {
     ++rows_checked;
   }
   EXPECT_EQ(rows_checked, 9);
+  RecordProperty("worst_shadow_edge_px", std::to_string(worst));
   EXPECT_LT(worst, kShadowEdgeTolPx);
 }
 
