@@ -15,3 +15,5 @@ target_link_libraries(trnsim_sim
   PRIVATE nlohmann_json::nlohmann_json)
 # --- camera (camera area): the camera as a scheduled model ---
 target_sources(trnsim_sim PRIVATE camera_model.cpp)
+# --- lidar (lidar area): flash LIDAR, NDL and laser altimeter as scheduled models ---
+target_sources(trnsim_sim PRIVATE lidar_models.cpp)

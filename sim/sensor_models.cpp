@@ -8,6 +8,7 @@
 #include "sensors/sensor_log.h"
 #include "sensors/velocimeter.h"
 #include "sim/camera_model.h"  // camera area
+#include "sim/lidar_models.h"  // lidar area
 #include "sim/scheduler.h"
 
 namespace trnsim {
@@ -92,6 +93,7 @@ ScheduledModelRegistry MakeDefaultModelRegistry() {
                                               ctx.streams->Stream(name));
   });
   RegisterCameraModel(&r);  // camera area: sim/camera_model.h
+  RegisterLidarModels(&r);  // lidar area: sim/lidar_models.h
   return r;
 }
 

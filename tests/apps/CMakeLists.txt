@@ -7,3 +7,5 @@ trnsim_add_test(gravity_cli SOURCES gravity_cli_test.cpp LIBS trnsim::env nlohma
 trnsim_add_test(terrain_cli SOURCES terrain_cli_test.cpp LIBS trnsim::env nlohmann_json::nlohmann_json)
 # --- render (camera area) ---
 trnsim_add_test(render_cli SOURCES render_cli_test.cpp LIBS trnsim::render trnsim::env nlohmann_json::nlohmann_json)
+# --- lidar (lidar area) ---
+trnsim_add_test(lidar_cli SOURCES lidar_cli_test.cpp LIBS trnsim::sensors trnsim::env nlohmann_json::nlohmann_json)

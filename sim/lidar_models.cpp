@@ -1,0 +1,312 @@
+#include "sim/lidar_models.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <memory>
+#include <set>
+#include <vector>
+
+#include "core/errors.h"
+#include "core/output.h"
+#include "sensors/doppler_lidar.h"
+#include "sensors/flash_lidar.h"
+#include "sensors/laser_altimeter.h"
+#include "sensors/lidar_io.h"
+
+namespace trnsim {
+
+namespace {
+
+std::set<FlightPhase> ReadPhases(const ConfigNode& cfg, std::vector<std::string> names) {
+  cfg.Read("phases", &names);
+  std::set<FlightPhase> phases;
+  for (const std::string& p : names) {
+    try {
+      phases.insert(StringToFlightPhase(p));
+    } catch (const std::invalid_argument& e) {
+      cfg.Fail("phases", e.what());
+    }
+  }
+  return phases;
+}
+
+std::string Num(double v) { return std::isfinite(v) ? FormatDouble(v) : "nan"; }
+
+// X_MS for nadir pointing: boresight along the local down at the vehicle,
+// image x East, y South; the sensor at the mounting's position on B.
+Pose NadirX_MS(const KinematicState& truth, const MountingConfig& mount) {
+  const Ellipsoid& e = Ellipsoid::Moon();
+  const Eigen::Vector3d p = truth.p_MB_M + truth.R_MB * mount.p_BS_B;
+  const Geodetic g = e.CalcGeodetic(p);
+  Eigen::Matrix3d R_LS;
+  R_LS << 1, 0, 0, 0, -1, 0, 0, 0, -1;
+  return MakePose(e.CalcRotationEnu(g.lat_rad, g.lon_rad) * R_LS, p);
+}
+
+class FlashLidarModel final : public ScheduledModel {
+ public:
+  FlashLidarModel(std::string name, FlashLidarConfig config, std::set<FlightPhase> phases,
+                  double max_height_m, int max_frames, bool nadir, std::vector<double> times_s,
+                  std::filesystem::path output_dir, Rng rng)
+      : name_(std::move(name)),
+        lidar_(config, rng),
+        phases_(std::move(phases)),
+        max_height_m_(max_height_m),
+        max_frames_(max_frames),
+        nadir_(nadir),
+        times_s_(std::move(times_s)),
+        output_dir_(std::move(output_dir)),
+        period_(times_s_.empty() ? SimTime::PeriodOfRate(config.rate_hz)
+                                 : SimTime::FromMicroseconds(100000)) {}
+
+  std::string name() const override { return name_; }
+  SimTime period() const override { return period_; }
+  bool RunsInPhase(FlightPhase phase) const override {
+    return !times_s_.empty() || phases_.count(phase) > 0;
+  }
+  bool IsActive(FlightPhase phase, const KinematicState& truth) const override {
+    if (static_cast<int>(frames_.size()) >= max_frames_) return false;
+    if (!times_s_.empty())
+      return next_time_ < times_s_.size() && truth.t.seconds() >= times_s_[next_time_] - 1e-9;
+    return phases_.count(phase) > 0;
+  }
+  void Update(SimTime t, const KinematicState& truth, const ModelContext& ctx) override {
+    if (ctx.ray_caster == nullptr || ctx.terrain == nullptr) return;
+    if (!times_s_.empty()) {
+      if (next_time_ >= times_s_.size() || t.seconds() < times_s_[next_time_] - 1e-9) return;
+      while (next_time_ < times_s_.size() && t.seconds() >= times_s_[next_time_] - 1e-9)
+        ++next_time_;
+    } else {
+      const double h = ctx.terrain->CalcHeightAboveTerrain(truth.p_MB_M);
+      if (!(h <= max_height_m_)) return;
+    }
+    KinematicState k = truth;
+    k.t = t;
+    Frame f;
+    f.height_m = ctx.terrain->CalcHeightAboveTerrain(truth.p_MB_M);
+    if (nadir_) {
+      f.frame = lidar_.CalcFrameAt(NadirX_MS(k, lidar_.config().mounting), t, *ctx.ray_caster);
+    } else {
+      BodyMotion m;
+      m.truth = k;
+      f.frame = lidar_.CalcFrame(m, *ctx.ray_caster);
+    }
+    spdlog::debug("{}: frame {} at t = {:.3f} s, {} returns", name_, frames_.size(), t.seconds(),
+                  f.frame.valid_count());
+    frames_.push_back(std::move(f));
+  }
+  void Finish(const std::filesystem::path& out_dir) override {
+    if (out_dir.empty()) return;
+    std::string index = "frame,t_s,valid_pixels,height_m,folder\n";
+    for (size_t k = 0; k < frames_.size(); ++k) {
+      const std::string folder = fmt::format("frame_{:04d}", k);
+      WriteFlashLidarFrame(out_dir / output_dir_ / folder, frames_[k].frame, lidar_);
+      index += fmt::format("{},{},{},{},{}\n", k, Num(frames_[k].frame.t.seconds()),
+                           frames_[k].frame.valid_count(), Num(frames_[k].height_m),
+                           (output_dir_ / folder).string());
+    }
+    WriteFileAtomically(out_dir / "sensors" / (name_ + ".csv"), index);
+    spdlog::info("{}: {} flash-LIDAR frames in {}", name_, frames_.size(),
+                 (out_dir / output_dir_).string());
+  }
+  long samples() const override { return static_cast<long>(frames_.size()); }
+
+ private:
+  struct Frame {
+    FlashLidarFrame frame;
+    double height_m = 0.0;
+  };
+  std::string name_;
+  FlashLidar lidar_;
+  std::set<FlightPhase> phases_;
+  double max_height_m_;
+  int max_frames_;
+  bool nadir_;
+  std::vector<double> times_s_;
+  size_t next_time_ = 0;
+  std::filesystem::path output_dir_;
+  SimTime period_;
+  std::vector<Frame> frames_;
+};
+
+class DopplerLidarModel final : public ScheduledModel {
+ public:
+  DopplerLidarModel(std::string name, DopplerLidarConfig config, std::set<FlightPhase> phases,
+                    Rng rng)
+      : name_(std::move(name)),
+        ndl_(config, rng),
+        phases_(std::move(phases)),
+        period_(SimTime::PeriodOfRate(config.rate_hz)) {}
+  std::string name() const override { return name_; }
+  SimTime period() const override { return period_; }
+  bool RunsInPhase(FlightPhase phase) const override { return phases_.count(phase) > 0; }
+  void Update(SimTime t, const KinematicState& truth, const ModelContext& ctx) override {
+    if (ctx.ray_caster == nullptr) return;
+    BodyMotion m;
+    m.truth = truth;
+    m.truth.t = t;
+    samples_.push_back(ndl_.CalcSample(m, *ctx.ray_caster));
+  }
+  void Finish(const std::filesystem::path& out_dir) override {
+    if (out_dir.empty()) return;
+    std::string csv = "t_s,velocity_valid";
+    for (const char* c : {"truth_vx_S", "truth_vy_S", "truth_vz_S", "measured_vx_S",
+                          "measured_vy_S", "measured_vz_S"}) {
+      csv += std::string(",") + c + "_mps";
+    }
+    for (size_t i = 0; i < ndl_.config().beams_S.size(); ++i) {
+      csv += fmt::format(
+          ",beam{0}_valid,beam{0}_truth_range_m,beam{0}_measured_range_m,"
+          "beam{0}_truth_los_mps,beam{0}_measured_los_mps",
+          i);
+    }
+    csv += "\n";
+    for (const DopplerLidarSample& s : samples_) {
+      csv += Num(s.t.seconds()) + "," + (s.velocity_valid ? "1" : "0");
+      for (int k = 0; k < 3; ++k) csv += "," + Num(s.truth_v_S[k]);
+      for (int k = 0; k < 3; ++k) csv += "," + Num(s.measured_v_S[k]);
+      for (const DopplerBeamSample& b : s.beams) {
+        csv += fmt::format(",{},{},{},{},{}", b.valid ? 1 : 0, Num(b.truth_range_m),
+                           Num(b.measured_range_m), Num(b.truth_los_mps), Num(b.measured_los_mps));
+      }
+      csv += "\n";
+    }
+    WriteFileAtomically(out_dir / "sensors" / (name_ + ".csv"), csv);
+  }
+  long samples() const override { return static_cast<long>(samples_.size()); }
+
+ private:
+  std::string name_;
+  DopplerLidar ndl_;
+  std::set<FlightPhase> phases_;
+  SimTime period_;
+  std::vector<DopplerLidarSample> samples_;
+};
+
+class LaserAltimeterModel final : public ScheduledModel {
+ public:
+  LaserAltimeterModel(std::string name, LaserAltimeterConfig config, std::set<FlightPhase> phases,
+                      Rng rng)
+      : name_(std::move(name)),
+        alt_(config, rng),
+        phases_(std::move(phases)),
+        period_(SimTime::PeriodOfRate(config.rate_hz)) {}
+  std::string name() const override { return name_; }
+  SimTime period() const override { return period_; }
+  bool RunsInPhase(FlightPhase phase) const override { return phases_.count(phase) > 0; }
+  void Update(SimTime t, const KinematicState& truth, const ModelContext& ctx) override {
+    if (ctx.ray_caster == nullptr || ctx.terrain == nullptr) return;
+    BodyMotion m;
+    m.truth = truth;
+    m.truth.t = t;
+    samples_.push_back(alt_.CalcSample(m, *ctx.ray_caster));
+    truth_height_.push_back(ctx.terrain->CalcHeightAboveTerrain(truth.p_MB_M));
+  }
+  void Finish(const std::filesystem::path& out_dir) override {
+    if (out_dir.empty()) return;
+    std::string csv = "t_s,valid_beams,truth_height_m,measured_height_m";
+    for (size_t i = 0; i < alt_.config().beams_S.size(); ++i) {
+      csv += fmt::format(",beam{0}_valid,beam{0}_truth_range_m,beam{0}_measured_range_m", i);
+    }
+    csv += "\n";
+    for (size_t k = 0; k < samples_.size(); ++k) {
+      const LaserAltimeterSample& s = samples_[k];
+      csv += fmt::format("{},{},{},{}", Num(s.t.seconds()), s.valid_beams, Num(truth_height_[k]),
+                         Num(s.measured_height_m));
+      for (const LaserBeamSample& b : s.beams) {
+        csv += fmt::format(",{},{},{}", b.valid ? 1 : 0, Num(b.truth_range_m),
+                           Num(b.measured_range_m));
+      }
+      csv += "\n";
+    }
+    WriteFileAtomically(out_dir / "sensors" / (name_ + ".csv"), csv);
+  }
+  long samples() const override { return static_cast<long>(samples_.size()); }
+
+ private:
+  std::string name_;
+  LaserAltimeter alt_;
+  std::set<FlightPhase> phases_;
+  SimTime period_;
+  std::vector<LaserAltimeterSample> samples_;
+  std::vector<double> truth_height_;
+};
+
+std::filesystem::path ReadSensorPath(const ConfigNode& cfg) {
+  std::filesystem::path p;
+  cfg.Require("sensor");
+  cfg.ReadPath("sensor", &p);
+  return p;
+}
+
+}  // namespace
+
+void RegisterLidarModels(ScheduledModelRegistry* registry) {
+  registry->Register("flash_lidar",
+                     [](const std::string& name, const ConfigNode& cfg,
+                        const ModelBuildContext& ctx) -> std::unique_ptr<ScheduledModel> {
+                       cfg.MarkUsed("type");
+                       FlashLidarConfig c = LoadFlashLidarConfigFile(ReadSensorPath(cfg));
+                       if (cfg.Has("rate_hz")) {
+                         cfg.Read("rate_hz", &c.rate_hz);
+                         cfg.CheckRange("rate_hz", c.rate_hz, 0.0, 1000.0, true);
+                       }
+                       const std::set<FlightPhase> phases = ReadPhases(cfg, {"approach"});
+                       double max_height_m = 2000.0;
+                       cfg.Read("max_height_m", &max_height_m);
+                       cfg.CheckPositive("max_height_m", max_height_m);
+                       int max_frames = 200;
+                       cfg.Read("max_frames", &max_frames);
+                       cfg.CheckRange("max_frames", max_frames, 0, 100000);
+                       std::string pointing = "nadir";
+                       cfg.Read("pointing", &pointing);
+                       if (pointing != "nadir" && pointing != "body") {
+                         cfg.Fail("pointing", "unknown pointing '" + pointing + "' (nadir, body)");
+                       }
+                       std::vector<double> times;
+                       cfg.Read("times_s", &times);
+                       for (size_t i = 1; i < times.size(); ++i) {
+                         if (!(times[i] > times[i - 1])) cfg.Fail("times_s", "times must increase");
+                       }
+                       std::string out = "lidar/" + name;
+                       cfg.Read("output_dir", &out);
+                       cfg.Finish();
+                       return std::make_unique<FlashLidarModel>(
+                           name, c, phases, max_height_m, max_frames, pointing == "nadir", times,
+                           out, ctx.streams->Stream(name));
+                     });
+  registry->Register("ndl",
+                     [](const std::string& name, const ConfigNode& cfg,
+                        const ModelBuildContext& ctx) -> std::unique_ptr<ScheduledModel> {
+                       cfg.MarkUsed("type");
+                       DopplerLidarConfig c = LoadDopplerLidarConfigFile(ReadSensorPath(cfg));
+                       if (cfg.Has("rate_hz")) {
+                         cfg.Read("rate_hz", &c.rate_hz);
+                         cfg.CheckRange("rate_hz", c.rate_hz, 0.0, 1000.0, true);
+                       }
+                       const std::set<FlightPhase> phases =
+                           ReadPhases(cfg, {"braking", "approach", "vertical_descent"});
+                       cfg.Finish();
+                       return std::make_unique<DopplerLidarModel>(name, c, phases,
+                                                                  ctx.streams->Stream(name));
+                     });
+  registry->Register("laser_altimeter",
+                     [](const std::string& name, const ConfigNode& cfg,
+                        const ModelBuildContext& ctx) -> std::unique_ptr<ScheduledModel> {
+                       cfg.MarkUsed("type");
+                       LaserAltimeterConfig c = LoadLaserAltimeterConfigFile(ReadSensorPath(cfg));
+                       if (cfg.Has("rate_hz")) {
+                         cfg.Read("rate_hz", &c.rate_hz);
+                         cfg.CheckRange("rate_hz", c.rate_hz, 0.0, 1000.0, true);
+                       }
+                       const std::set<FlightPhase> phases =
+                           ReadPhases(cfg, {"braking", "approach", "vertical_descent"});
+                       cfg.Finish();
+                       return std::make_unique<LaserAltimeterModel>(name, c, phases,
+                                                                    ctx.streams->Stream(name));
+                     });
+}
+
+}  // namespace trnsim
