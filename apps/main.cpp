@@ -46,7 +46,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "trnsim: %s\n", e.what());
     return 2;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "trnsim: internal error: %s\n", e.what());
+    std::fprintf(stderr, "trnsim: error: %s\n", e.what());
     return 1;
   }
   if (argc == 1) {
