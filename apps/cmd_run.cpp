@@ -28,9 +28,11 @@ void AddRunCommand(CLI::App& app) {
   };
   auto opt = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand(
-      "run", "Target and fly a descent (no scenario: the embedded nominal LSAM into ./run-nominal/)");
+      "run",
+      "Target and fly a descent (no scenario: the embedded nominal LSAM into ./run-nominal/)");
   cmd->add_option("scenario", opt->scenario, "Scenario YAML (data/scenarios/*.yaml)");
-  cmd->add_option("--out", opt->out, "Run directory (default ./run-nominal/ or ./run-<scenario name>/)");
+  cmd->add_option("--out", opt->out,
+                  "Run directory (default ./run-nominal/ or ./run-<scenario name>/)");
   cmd->add_flag("--no-plots", opt->no_plots, "Skip the PNG plots");
   cmd->add_option("--progress-s", opt->progress_s, "Wall seconds between progress lines (0: none)")
       ->capture_default_str();

@@ -24,7 +24,8 @@ ScenarioConfig BenchScenario() {
   const std::filesystem::path lola =
       std::filesystem::path(TRNSIM_SOURCE_DIR) / "data/scenarios/nominal_lsam_lola.yaml";
   const std::filesystem::path data = std::filesystem::path(TRNSIM_SHARED_DATA_DIR) / "moon";
-  if (std::filesystem::exists(data / "LP165P.cof") && std::filesystem::exists(data / "LDEM_4.LBL")) {
+  if (std::filesystem::exists(data / "LP165P.cof") &&
+      std::filesystem::exists(data / "LDEM_4.LBL")) {
     return LoadScenarioFile(lola);
   }
   return LoadEmbeddedNominalScenario();
@@ -51,9 +52,11 @@ void BM_NominalLsamDescent(benchmark::State& state) {
   topt.measure_periapsis = true;
   topt.limit_propellant = false;
   FlightSimulator tsim(tw, sc.orbit, sc.guidance, topt);
-  const FlightPlan guess = CalcInitialGuess(tsim, sc.targeting, sc.vehicle, sc.flight.pdi_altitude_m, gravity->gm(),
-                                            sc.orbit.initial_phase_rad, sc.guidance.approach.gate_range_m);
-  const TargetingResult plan = SolveFlightPlan(tsim, sc.targeting, guess, [](const std::string&) {});
+  const FlightPlan guess =
+      CalcInitialGuess(tsim, sc.targeting, sc.vehicle, sc.flight.pdi_altitude_m, gravity->gm(),
+                       sc.orbit.initial_phase_rad, sc.guidance.approach.gate_range_m);
+  const TargetingResult plan =
+      SolveFlightPlan(tsim, sc.targeting, guess, [](const std::string&) {});
   if (!plan.success) {
     state.SkipWithError(plan.message.c_str());
     return;

@@ -104,7 +104,8 @@ GuidanceCommand DescentGuidance::ThrustFor(const Eigen::Vector3d& a_total_L, con
   GuidanceCommand cmd;
   cmd.tgo_s = tgo;
   const double a = a_thrust_L.norm();
-  cmd.thrust_dir_M = a > 0 ? Eigen::Vector3d(R_ML * (a_thrust_L / a)) : Eigen::Vector3d(L_.R_ML().col(2));
+  cmd.thrust_dir_M =
+      a > 0 ? Eigen::Vector3d(R_ML * (a_thrust_L / a)) : Eigen::Vector3d(L_.R_ML().col(2));
   cmd.throttle_demand = a * nav.mass_kg / limits_.rated_thrust_n;
   cmd.throttle = std::clamp(cmd.throttle_demand, limits_.throttle_min, limits_.throttle_max);
   return cmd;

@@ -53,7 +53,7 @@ struct ApproachDesign {
   double gate_height_m = 1200.0;  ///< above the site's terrain
   double gate_range_m = 2000.0;   ///< horizontal distance uprange of the site
   double duration_s = 60.0;
-  double azimuth_rad = kPi / 2;   ///< direction of flight over the site, from North (90 deg = East)
+  double azimuth_rad = kPi / 2;  ///< direction of flight over the site, from North (90 deg = East)
 };
 
 struct VerticalDescentDesign {
@@ -95,9 +95,9 @@ struct PhaseTarget {
 
 struct GuidanceCommand {
   Eigen::Vector3d thrust_dir_M = Eigen::Vector3d::UnitZ();  ///< unit
-  double throttle = 0.0;         ///< 0 (engine off) or within the limits
-  double throttle_demand = 0.0;  ///< before limiting (diagnostic)
-  double tgo_s = 0.0;            ///< time-to-go of the phase (NaN where none)
+  double throttle = 0.0;                                    ///< 0 (engine off) or within the limits
+  double throttle_demand = 0.0;                             ///< before limiting (diagnostic)
+  double tgo_s = 0.0;  ///< time-to-go of the phase (NaN where none)
 };
 
 /// Coefficients of the quadratic acceleration plan (per axis) reaching the

@@ -12,7 +12,7 @@ namespace trnsim {
 
 struct NavEstimate {
   SimTime t;
-  double t_s = 0.0;                                  ///< exact time [s] (events fall between microseconds)
+  double t_s = 0.0;  ///< exact time [s] (events fall between microseconds)
   Eigen::Vector3d p_MB_M = Eigen::Vector3d::Zero();  ///< position in M [m]
   Eigen::Vector3d v_MB_M = Eigen::Vector3d::Zero();  ///< velocity relative to M, in M [m/s]
   double mass_kg = 0.0;

@@ -8,13 +8,13 @@
 namespace trnsim {
 
 enum class FlightPhase {
-  kOrbit,             ///< coasting in the initial circular orbit
-  kDeorbitBurn,       ///< finite de-orbit burn (an impulsive burn has no duration)
-  kDescentCoast,      ///< coasting from the de-orbit burn to PDI
-  kBraking,           ///< powered descent initiation to the approach gate
-  kApproach,          ///< pitch-up and throttle-down to the point above the site
-  kVerticalDescent,   ///< constant-deceleration vertical descent
-  kLanded,            ///< terminal
+  kOrbit,            ///< coasting in the initial circular orbit
+  kDeorbitBurn,      ///< finite de-orbit burn (an impulsive burn has no duration)
+  kDescentCoast,     ///< coasting from the de-orbit burn to PDI
+  kBraking,          ///< powered descent initiation to the approach gate
+  kApproach,         ///< pitch-up and throttle-down to the point above the site
+  kVerticalDescent,  ///< constant-deceleration vertical descent
+  kLanded,           ///< terminal
 };
 
 /// "orbit", "deorbit_burn", "descent_coast", "braking", "approach",

@@ -22,9 +22,14 @@ class CameraModel final : public ScheduledModel {
  public:
   CameraModel(std::string name, CameraConfig config, std::set<FlightPhase> phases,
               double max_height_m, double sun_az_rad, double sun_el_rad, Rng rng)
-      : name_(std::move(name)), config_(std::move(config)), phases_(std::move(phases)),
-        max_height_m_(max_height_m), sun_az_rad_(sun_az_rad), sun_el_rad_(sun_el_rad),
-        rng_(rng), period_(SimTime::PeriodOfRate(config_.rate_hz)) {}
+      : name_(std::move(name)),
+        config_(std::move(config)),
+        phases_(std::move(phases)),
+        max_height_m_(max_height_m),
+        sun_az_rad_(sun_az_rad),
+        sun_el_rad_(sun_el_rad),
+        rng_(rng),
+        period_(SimTime::PeriodOfRate(config_.rate_hz)) {}
 
   std::string name() const override { return name_; }
   SimTime period() const override { return period_; }
@@ -64,9 +69,9 @@ class CameraModel final : public ScheduledModel {
       } else {
         WriteFileAtomically(paths.sidecar, camera_->CalcSidecarJson(f));  // no image
       }
-      index += fmt::format("{:.6f},{},\"{}\",{},{},{}\n", f.t.seconds(), f.valid ? 1 : 0, f.flag,
-                           f.valid_pixels, f.lit_pixels,
-                           f.valid ? paths.image.filename().string() : "");
+      index +=
+          fmt::format("{:.6f},{},\"{}\",{},{},{}\n", f.t.seconds(), f.valid ? 1 : 0, f.flag,
+                      f.valid_pixels, f.lit_pixels, f.valid ? paths.image.filename().string() : "");
     }
     WriteFileAtomically(out_dir / "sensors" / (name_ + ".csv"), index);
     frames_.clear();
@@ -77,13 +82,14 @@ class CameraModel final : public ScheduledModel {
  private:
   void EnsureCamera(const TerrainSource& terrain, const Geodetic& g, double h) {
     const double ifov = 2.0 * std::tan(0.5 * config_.fov_rad) / config_.width;
-    const double native = config_.mesh.finest_spacing_m > 0 ? config_.mesh.finest_spacing_m
-                                                            : terrain.resolution_m();
+    const double native =
+        config_.mesh.finest_spacing_m > 0 ? config_.mesh.finest_spacing_m : terrain.resolution_m();
     const double spacing = std::max(native, 0.5 * h * ifov);
     if (camera_ != nullptr) {
-      const Eigen::Vector3d p = mesh_frame_->ToL(
-          mesh_frame_->ellipsoid().CalcCartesian({g.lat_rad, g.lon_rad, 0.0}));
-      const bool moved = std::max(std::abs(p.x()), std::abs(p.y())) > 0.5 * config_.mesh.half_width_m;
+      const Eigen::Vector3d p =
+          mesh_frame_->ToL(mesh_frame_->ellipsoid().CalcCartesian({g.lat_rad, g.lon_rad, 0.0}));
+      const bool moved =
+          std::max(std::abs(p.x()), std::abs(p.y())) > 0.5 * config_.mesh.half_width_m;
       const bool rescaled = h > 2.0 * mesh_height_m_ || h < 0.5 * mesh_height_m_;
       if (!moved && !(rescaled && spacing != mesh_spacing_m_)) return;
     }
@@ -91,8 +97,8 @@ class CameraModel final : public ScheduledModel {
     CameraConfig c = config_;
     c.mesh.finest_spacing_m = spacing;
     // Keep the frames already taken (they own their pixels); a new renderer and camera.
-    camera_ = std::make_unique<Camera>(c, MakeCameraRenderer(c, terrain, *mesh_frame_, nullptr, nullptr),
-                                       terrain, *mesh_frame_);
+    camera_ = std::make_unique<Camera>(
+        c, MakeCameraRenderer(c, terrain, *mesh_frame_, nullptr, nullptr), terrain, *mesh_frame_);
     mesh_height_m_ = h;
     mesh_spacing_m_ = spacing;
     ++mesh_builds_;
@@ -120,37 +126,39 @@ class CameraModel final : public ScheduledModel {
 }  // namespace
 
 void RegisterCameraModel(ScheduledModelRegistry* registry) {
-  registry->Register("camera", [](const std::string& name, const ConfigNode& cfg,
-                                  const ModelBuildContext& ctx) -> std::unique_ptr<ScheduledModel> {
-    cfg.MarkUsed("type");
-    std::filesystem::path camera_path;
-    cfg.Require("camera");
-    cfg.ReadPath("camera", &camera_path);
-    CameraConfig camera = LoadCameraConfigFile(camera_path);
-    if (cfg.Has("rate_hz")) {
-      cfg.Read("rate_hz", &camera.rate_hz);
-      cfg.CheckRange("rate_hz", camera.rate_hz, 0.0, 1000.0, true);
-    }
-    std::vector<std::string> phase_names = {"braking", "approach"};
-    cfg.Read("phases", &phase_names);
-    std::set<FlightPhase> phases;
-    for (const std::string& p : phase_names) {
-      try {
-        phases.insert(StringToFlightPhase(p));
-      } catch (const std::invalid_argument& e) {
-        cfg.Fail("phases", e.what());
-      }
-    }
-    double max_height_m = 8000.0, az = 90.0 * kDegToRad, el = 20.0 * kDegToRad;
-    cfg.Read("max_height_m", &max_height_m);
-    cfg.CheckPositive("max_height_m", max_height_m);
-    cfg.ReadDegrees("sun_azimuth_deg", &az);
-    cfg.ReadDegrees("sun_elevation_deg", &el);
-    cfg.CheckRange("sun_elevation_deg", el * kRadToDeg, -90.0, 90.0);
-    cfg.Finish();
-    return std::make_unique<CameraModel>(name, std::move(camera), std::move(phases), max_height_m,
-                                         az, el, ctx.streams->Stream(name));
-  });
+  registry->Register("camera",
+                     [](const std::string& name, const ConfigNode& cfg,
+                        const ModelBuildContext& ctx) -> std::unique_ptr<ScheduledModel> {
+                       cfg.MarkUsed("type");
+                       std::filesystem::path camera_path;
+                       cfg.Require("camera");
+                       cfg.ReadPath("camera", &camera_path);
+                       CameraConfig camera = LoadCameraConfigFile(camera_path);
+                       if (cfg.Has("rate_hz")) {
+                         cfg.Read("rate_hz", &camera.rate_hz);
+                         cfg.CheckRange("rate_hz", camera.rate_hz, 0.0, 1000.0, true);
+                       }
+                       std::vector<std::string> phase_names = {"braking", "approach"};
+                       cfg.Read("phases", &phase_names);
+                       std::set<FlightPhase> phases;
+                       for (const std::string& p : phase_names) {
+                         try {
+                           phases.insert(StringToFlightPhase(p));
+                         } catch (const std::invalid_argument& e) {
+                           cfg.Fail("phases", e.what());
+                         }
+                       }
+                       double max_height_m = 8000.0, az = 90.0 * kDegToRad, el = 20.0 * kDegToRad;
+                       cfg.Read("max_height_m", &max_height_m);
+                       cfg.CheckPositive("max_height_m", max_height_m);
+                       cfg.ReadDegrees("sun_azimuth_deg", &az);
+                       cfg.ReadDegrees("sun_elevation_deg", &el);
+                       cfg.CheckRange("sun_elevation_deg", el * kRadToDeg, -90.0, 90.0);
+                       cfg.Finish();
+                       return std::make_unique<CameraModel>(name, std::move(camera),
+                                                            std::move(phases), max_height_m, az, el,
+                                                            ctx.streams->Stream(name));
+                     });
 }
 
 }  // namespace trnsim

@@ -112,7 +112,8 @@ SimState CalcInitialState(const OrbitConfig& orbit, const LandingFrame& L, doubl
   const double v_c = std::sqrt(gm / r);
   // Estimated arrival time: the mean motion of the orbit over the initial phase.
   const double n = std::sqrt(gm / (r * r * r));
-  const double t_arr = orbit.arrival_time_s >= 0 ? orbit.arrival_time_s : orbit.initial_phase_rad / n;
+  const double t_arr =
+      orbit.arrival_time_s >= 0 ? orbit.arrival_time_s : orbit.initial_phase_rad / n;
   const Eigen::Matrix3d R_IM = CalcRotationIM(t_arr);
   const Eigen::Vector3d u_site_I = R_IM * L.p_ML_M().normalized();
   const Eigen::Vector3d e_dr_L(std::sin(azimuth_rad), std::cos(azimuth_rad), 0.0);
@@ -132,7 +133,8 @@ SimState CalcInitialState(const OrbitConfig& orbit, const LandingFrame& L, doubl
 }
 
 FlightSimulator::FlightSimulator(const FlightWorld& world, const OrbitConfig& orbit,
-                                 const DescentGuidanceConfig& guidance, const FlightOptions& options)
+                                 const DescentGuidanceConfig& guidance,
+                                 const FlightOptions& options)
     : world_(world), orbit_(orbit), guidance_config_(guidance), options_(options) {
   if (!world_.gravity || !world_.terrain || !world_.landing_frame || !world_.vehicle) {
     throw std::invalid_argument("FlightSimulator: incomplete world");
@@ -167,7 +169,8 @@ FlightResult FlightSimulator::Fly(const FlightPlan& plan) {
   double throttle = 0.0;
 
   const Derivative f = [&](double /*t*/, const SimState& s) {
-    return CalcStateDerivative(gravity, s, thrust, u_M, thrust > 0.0 ? veh.mass_flow_kgps(thrust) : 0.0);
+    return CalcStateDerivative(gravity, s, thrust, u_M,
+                               thrust > 0.0 ? veh.mass_flow_kgps(thrust) : 0.0);
   };
 
   auto make_sample = [&](double ts, const SimState& s) {
@@ -243,7 +246,8 @@ FlightResult FlightSimulator::Fly(const FlightPlan& plan) {
       u_M = cmd.thrust_dir_M;
       throttle = cmd.throttle;
       thrust = veh.thrust_at(throttle);
-      if (std::isnan(stats.first_throttle_demand)) stats.first_throttle_demand = cmd.throttle_demand;
+      if (std::isnan(stats.first_throttle_demand))
+        stats.first_throttle_demand = cmd.throttle_demand;
       stats.min_throttle_demand = std::min(stats.min_throttle_demand, cmd.throttle_demand);
       if (cmd.throttle_demand > stats.max_throttle_demand) {
         stats.max_throttle_demand = cmd.throttle_demand;
@@ -270,23 +274,23 @@ FlightResult FlightSimulator::Fly(const FlightPlan& plan) {
   const double m_dry = veh.dry_mass_kg();
   const double h_gate = gcfg.approach.gate_height_m;
   const double h_vd = gcfg.vertical_descent.start_height_m;
-  const EventFunction ev_impact{"impact", [&](double, const SimState& s) {
-                                  return terrain.CalcHeightAboveTerrain(s.head<3>());
-                                }, -1};
+  const EventFunction ev_impact{
+      "impact",
+      [&](double, const SimState& s) { return terrain.CalcHeightAboveTerrain(s.head<3>()); }, -1};
   const EventFunction ev_propellant{"propellant_depleted",
                                     [&](double, const SimState& s) { return s[6] - m_dry; }, -1};
-  const EventFunction ev_pdi{"pdi", [&](double, const SimState& s) {
-                               return Altitude(s) - options_.pdi_altitude_m;
-                             }, -1};
-  const EventFunction ev_periapsis{"periapsis", [](double, const SimState& s) {
-                                     return s.head<3>().dot(s.segment<3>(3));
-                                   }, +1};
-  const EventFunction ev_gate{"approach", [&](double, const SimState& s) {
-                                return guidance.CalcHeightAboveSite(s.head<3>()) - h_gate;
-                              }, -1};
-  const EventFunction ev_vd{"vertical_descent", [&](double, const SimState& s) {
-                              return guidance.CalcHeightAboveSite(s.head<3>()) - h_vd;
-                            }, -1};
+  const EventFunction ev_pdi{
+      "pdi", [&](double, const SimState& s) { return Altitude(s) - options_.pdi_altitude_m; }, -1};
+  const EventFunction ev_periapsis{
+      "periapsis", [](double, const SimState& s) { return s.head<3>().dot(s.segment<3>(3)); }, +1};
+  const EventFunction ev_gate{
+      "approach",
+      [&](double, const SimState& s) { return guidance.CalcHeightAboveSite(s.head<3>()) - h_gate; },
+      -1};
+  const EventFunction ev_vd{
+      "vertical_descent",
+      [&](double, const SimState& s) { return guidance.CalcHeightAboveSite(s.head<3>()) - h_vd; },
+      -1};
 
   DormandPrince45 coast(options_.coast_integrator);
   DormandPrince45 powered(options_.powered_integrator);
@@ -380,11 +384,12 @@ FlightResult FlightSimulator::Fly(const FlightPlan& plan) {
     begin_phase(FlightPhase::kDeorbitBurn);
     record_event("deorbit", t, y);
     const double dv_target = y[7] + dv_burn;
-    const EventFunction ev_cutoff{"deorbit_cutoff",
-                                  [dv_target](double, const SimState& s) { return dv_target - s[7]; }, -1};
+    const EventFunction ev_cutoff{
+        "deorbit_cutoff", [dv_target](double, const SimState& s) { return dv_target - s[7]; }, -1};
     const int idx = fly_powered({ev_cutoff, ev_impact}, t + 3600.0);
     if (idx < 0) return finish(Outcome::kGateMissed, "de-orbit burn did not end");
-    if (idx == 2) return finish(Outcome::kOutOfPropellant, "propellant used up in the de-orbit burn");
+    if (idx == 2)
+      return finish(Outcome::kOutOfPropellant, "propellant used up in the de-orbit burn");
     if (idx == 1) return finish(Outcome::kCrashed, "hit the terrain during the de-orbit burn");
     thrust = 0.0;
     throttle = 0.0;
@@ -406,9 +411,10 @@ FlightResult FlightSimulator::Fly(const FlightPlan& plan) {
       res.periapsis_altitude_m = Altitude(y);
       res.periapsis_time_s = t;
       end_phase();
-      return finish(Outcome::kNoPdi,
-                    fmt::format("periapsis at {:.0f} m altitude never reached the PDI altitude {:.0f} m",
-                                res.periapsis_altitude_m, options_.pdi_altitude_m));
+      return finish(
+          Outcome::kNoPdi,
+          fmt::format("periapsis at {:.0f} m altitude never reached the PDI altitude {:.0f} m",
+                      res.periapsis_altitude_m, options_.pdi_altitude_m));
     }
     if (r.event_index == 2) return finish(Outcome::kCrashed, "hit the terrain before PDI");
     if (r.event_index < 0) return finish(Outcome::kTimeout, "no PDI before max_flight_time_s");
@@ -433,7 +439,8 @@ FlightResult FlightSimulator::Fly(const FlightPlan& plan) {
     return finish(Outcome::kStopped, "stopped");
   }
   {
-    const int idx = fly_powered({ev_gate, ev_impact}, t + gcfg.braking_duration_s + options_.max_overdue_s);
+    const int idx =
+        fly_powered({ev_gate, ev_impact}, t + gcfg.braking_duration_s + options_.max_overdue_s);
     if (idx < 0) {
       end_phase();
       return finish(Outcome::kGateMissed, "approach gate not reached in the braking phase");
@@ -450,18 +457,22 @@ FlightResult FlightSimulator::Fly(const FlightPlan& plan) {
   end_phase();
   record_event("approach", t, y);
   res.gate_position_error_L = L.ToL(y.head<3>()) - guidance.braking_target().p_L;
-  res.gate_velocity_error_L = L.R_ML().transpose() * y.segment<3>(3) - guidance.braking_target().v_L;
+  res.gate_velocity_error_L =
+      L.R_ML().transpose() * y.segment<3>(3) - guidance.braking_target().v_L;
   if (options_.stop_after == FlightPhase::kBraking) return finish(Outcome::kStopped, "stopped");
 
   // --- approach -----------------------------------------------------------
   begin_phase(FlightPhase::kApproach);
   {
-    const int idx = fly_powered({ev_vd, ev_impact}, t + gcfg.approach.duration_s + options_.max_overdue_s);
+    const int idx =
+        fly_powered({ev_vd, ev_impact}, t + gcfg.approach.duration_s + options_.max_overdue_s);
     if (idx != 0) {
       end_phase();
       if (idx == 1) return finish(Outcome::kCrashed, "hit the terrain in the approach phase");
-      if (idx == 2) return finish(Outcome::kOutOfPropellant, "propellant used up in the approach phase");
-      return finish(Outcome::kGateMissed, "vertical-descent point not reached in the approach phase");
+      if (idx == 2)
+        return finish(Outcome::kOutOfPropellant, "propellant used up in the approach phase");
+      return finish(Outcome::kGateMissed,
+                    "vertical-descent point not reached in the approach phase");
     }
   }
   end_phase();
@@ -481,7 +492,8 @@ FlightResult FlightSimulator::Fly(const FlightPlan& plan) {
     const int idx = fly_powered({ev_touchdown}, t + expected + options_.max_overdue_s);
     if (idx != 0) {
       end_phase();
-      if (idx == 1) return finish(Outcome::kOutOfPropellant, "propellant used up in the vertical descent");
+      if (idx == 1)
+        return finish(Outcome::kOutOfPropellant, "propellant used up in the vertical descent");
       return finish(Outcome::kGateMissed, "no touchdown in the vertical descent");
     }
   }
@@ -493,11 +505,13 @@ FlightResult FlightSimulator::Fly(const FlightPlan& plan) {
   const Eigen::Vector3d v_L = L.R_ML().transpose() * y.segment<3>(3);
   const double vz = std::abs(v_L.z());
   const double vh = v_L.head<2>().norm();
-  if (vz <= options_.max_touchdown_vertical_speed_mps && vh <= options_.max_touchdown_horizontal_speed_mps) {
+  if (vz <= options_.max_touchdown_vertical_speed_mps &&
+      vh <= options_.max_touchdown_horizontal_speed_mps) {
     return finish(Outcome::kLanded, "landed");
   }
-  return finish(Outcome::kCrashed,
-                fmt::format("touchdown too fast: vertical {:.2f} m/s, horizontal {:.2f} m/s", vz, vh));
+  return finish(
+      Outcome::kCrashed,
+      fmt::format("touchdown too fast: vertical {:.2f} m/s, horizontal {:.2f} m/s", vz, vh));
 }
 
 }  // namespace trnsim

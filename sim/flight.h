@@ -47,14 +47,14 @@
 namespace trnsim {
 
 enum class Outcome {
-  kLanded,            ///< touchdown within the touchdown limits
-  kCrashed,           ///< touchdown (or terrain impact) faster than the limits
-  kOutOfPropellant,   ///< tanks empty before touchdown
-  kNoPdi,             ///< periapsis passed without reaching the PDI altitude
-  kGateMissed,        ///< a phase's end never came (time-to-go long overdue)
-  kTargetingFailed,   ///< the targeter could not meet the gates (no flight)
-  kTimeout,           ///< max_flight_time_s reached
-  kStopped,           ///< stopped on request after a phase (targeting runs)
+  kLanded,           ///< touchdown within the touchdown limits
+  kCrashed,          ///< touchdown (or terrain impact) faster than the limits
+  kOutOfPropellant,  ///< tanks empty before touchdown
+  kNoPdi,            ///< periapsis passed without reaching the PDI altitude
+  kGateMissed,       ///< a phase's end never came (time-to-go long overdue)
+  kTargetingFailed,  ///< the targeter could not meet the gates (no flight)
+  kTimeout,          ///< max_flight_time_s reached
+  kStopped,          ///< stopped on request after a phase (targeting runs)
 };
 std::string OutcomeToString(Outcome outcome);
 Outcome StringToOutcome(std::string_view name);
@@ -67,9 +67,10 @@ BurnModel StringToBurnModel(std::string_view name);
 /// The initial circular orbit, oriented so that its ground track passes over
 /// the site (azimuth = the approach azimuth) at the estimated arrival time.
 struct OrbitConfig {
-  double altitude_m = 100000.0;    ///< above the equatorial radius
-  double initial_phase_rad = 4.1887902047863905;  ///< orbit angle of the start before the site (240 deg)
-  double arrival_time_s = -1.0;    ///< time the orbit plane is aligned for; < 0: estimated
+  double altitude_m = 100000.0;  ///< above the equatorial radius
+  double initial_phase_rad =
+      4.1887902047863905;        ///< orbit angle of the start before the site (240 deg)
+  double arrival_time_s = -1.0;  ///< time the orbit plane is aligned for; < 0: estimated
 };
 
 /// The parameters the targeter solves.
@@ -115,7 +116,7 @@ struct EventRecord {
   double height_m = 0.0;    ///< above the terrain below
   double speed_mps = 0.0;   ///< relative to M
   double mass_kg = 0.0;
-  double dv_mps = 0.0;      ///< accumulated thrust delta-V
+  double dv_mps = 0.0;  ///< accumulated thrust delta-V
   Eigen::Vector3d p_L = Eigen::Vector3d::Zero();
   Eigen::Vector3d v_L = Eigen::Vector3d::Zero();
 };
@@ -145,10 +146,14 @@ struct FlightResult {
   double periapsis_time_s = std::numeric_limits<double>::quiet_NaN();
   /// Errors at the approach gate (braking target) and at the vertical-descent
   /// point (approach target): vehicle minus target, in L.
-  Eigen::Vector3d gate_position_error_L = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
-  Eigen::Vector3d gate_velocity_error_L = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
-  Eigen::Vector3d vd_position_error_L = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
-  Eigen::Vector3d vd_velocity_error_L = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  Eigen::Vector3d gate_position_error_L =
+      Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  Eigen::Vector3d gate_velocity_error_L =
+      Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  Eigen::Vector3d vd_position_error_L =
+      Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  Eigen::Vector3d vd_velocity_error_L =
+      Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
   /// Throttle the braking guidance demands at PDI (also when the flight
   /// stops after the descent coast).
   double pdi_throttle_demand = std::numeric_limits<double>::quiet_NaN();
@@ -165,12 +170,12 @@ struct FlightResult {
 /// The world and vehicle a flight runs in. All references must outlive the
 /// simulator.
 struct FlightWorld {
-  const GravityModel* gravity = nullptr;          ///< truth gravity
-  const GravityModel* guidance_gravity = nullptr; ///< onboard model (often the same)
-  const TerrainSource* terrain = nullptr;         ///< truth terrain (touchdown, height)
-  const RayCaster* ray_caster = nullptr;          ///< for scheduled models (may be null without models)
+  const GravityModel* gravity = nullptr;           ///< truth gravity
+  const GravityModel* guidance_gravity = nullptr;  ///< onboard model (often the same)
+  const TerrainSource* terrain = nullptr;          ///< truth terrain (touchdown, height)
+  const RayCaster* ray_caster = nullptr;  ///< for scheduled models (may be null without models)
   const LandingFrame* landing_frame = nullptr;
-  double site_height_m = 0.0;                     ///< terrain height of the site
+  double site_height_m = 0.0;  ///< terrain height of the site
   const VehicleConfig* vehicle = nullptr;
 };
 
@@ -191,7 +196,9 @@ class FlightSimulator {
   /// Models to tick (not owned; may be empty).
   void set_models(std::vector<ScheduledModel*> models) { models_ = std::move(models); }
   /// Called at every output time and every event (in time order).
-  void set_recorder(std::function<void(const FlightSample&)> recorder) { recorder_ = std::move(recorder); }
+  void set_recorder(std::function<void(const FlightSample&)> recorder) {
+    recorder_ = std::move(recorder);
+  }
   /// Called about every `period_s` of wall time with the sim time (progress line).
   void set_progress(std::function<void(double t_s, FlightPhase phase)> progress) {
     progress_ = std::move(progress);

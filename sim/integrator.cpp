@@ -49,8 +49,7 @@ void DormandPrince45::TakeStep(const Derivative& f, double t, const SimState& y,
   s->y1 = y + h * (a71 * k[0] + a73 * k[2] + a74 * k[3] + a75 * k[4] + a76 * k[5]);
   k[6] = f(t + h, s->y1);
   *evals += 6;
-  const SimState err =
-      h * (e1 * k[0] + e3 * k[2] + e4 * k[3] + e5 * k[4] + e6 * k[5] + e7 * k[6]);
+  const SimState err = h * (e1 * k[0] + e3 * k[2] + e4 * k[3] + e5 * k[4] + e6 * k[5] + e7 * k[6]);
   s->err = ErrorNorm(y, s->y1, err);
 }
 
@@ -58,8 +57,8 @@ double DormandPrince45::ErrorNorm(const SimState& y0, const SimState& y1,
                                   const SimState& err) const {
   double sum = 0.0;
   for (int i = 0; i < 8; ++i) {
-    const double atol = i < 3   ? options_.abs_tol_position_m
-                        : i < 6 ? options_.abs_tol_velocity_mps
+    const double atol = i < 3    ? options_.abs_tol_position_m
+                        : i < 6  ? options_.abs_tol_velocity_mps
                         : i == 6 ? options_.abs_tol_mass_kg
                                  : options_.abs_tol_dv_mps;
     const double sc = atol + options_.rel_tol * std::max(std::abs(y0[i]), std::abs(y1[i]));
@@ -110,7 +109,8 @@ IntegrationResult DormandPrince45::Integrate(const Derivative& f, double t0, con
     }
     TakeStep(f, t, y, k1, h_try, &step, &r.evaluations);
     if (!(step.err <= 1.0) || !step.y1.allFinite()) {
-      const double fac = std::isfinite(step.err) ? std::max(0.2, 0.9 * std::pow(step.err, -0.2)) : 0.2;
+      const double fac =
+          std::isfinite(step.err) ? std::max(0.2, 0.9 * std::pow(step.err, -0.2)) : 0.2;
       h = h_try * fac;
       ++r.rejected_steps;
       if (h < options_.min_step_s) throw std::runtime_error("RK45: step size underflow");
@@ -188,10 +188,12 @@ IntegrationResult DormandPrince45::Integrate(const Derivative& f, double t0, con
     // Step-size update (no growth right after a rejection is not needed for
     // smooth problems; keep the standard safety factors).
     const double fac = step.err > 0 ? 0.9 * std::pow(step.err, -0.2) : 5.0;
-    const double h_next = std::clamp(h_try * std::clamp(fac, 0.2, 5.0), options_.min_step_s,
-                                     options_.max_step_s);
-    if (!last) h = h_next;
-    else h = std::max(h, h_next);
+    const double h_next =
+        std::clamp(h_try * std::clamp(fac, 0.2, 5.0), options_.min_step_s, options_.max_step_s);
+    if (!last)
+      h = h_next;
+    else
+      h = std::max(h, h_next);
     if (last) {
       r.t = t_end;
       r.y = y;

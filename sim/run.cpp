@@ -26,13 +26,23 @@ double Seconds(Clock::time_point a, Clock::time_point b) {
 }
 
 // JSON numbers: non-finite values become null.
-nlohmann::json Num(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
-nlohmann::json Vec(const Eigen::Vector3d& v) { return nlohmann::json::array({Num(v.x()), Num(v.y()), Num(v.z())}); }
+nlohmann::json Num(double x) {
+  return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr);
+}
+nlohmann::json Vec(const Eigen::Vector3d& v) {
+  return nlohmann::json::array({Num(v.x()), Num(v.y()), Num(v.z())});
+}
 
 nlohmann::json EventJson(const EventRecord& e) {
-  return {{"name", e.name},          {"time_s", Num(e.t_s)},       {"altitude_m", Num(e.altitude_m)},
-          {"height_m", Num(e.height_m)}, {"speed_mps", Num(e.speed_mps)}, {"mass_kg", Num(e.mass_kg)},
-          {"delta_v_mps", Num(e.dv_mps)}, {"position_L_m", Vec(e.p_L)},  {"velocity_L_mps", Vec(e.v_L)}};
+  return {{"name", e.name},
+          {"time_s", Num(e.t_s)},
+          {"altitude_m", Num(e.altitude_m)},
+          {"height_m", Num(e.height_m)},
+          {"speed_mps", Num(e.speed_mps)},
+          {"mass_kg", Num(e.mass_kg)},
+          {"delta_v_mps", Num(e.dv_mps)},
+          {"position_L_m", Vec(e.p_L)},
+          {"velocity_L_mps", Vec(e.v_L)}};
 }
 
 nlohmann::json PlanJson(const FlightPlan& p) {
@@ -44,10 +54,12 @@ nlohmann::json PlanJson(const FlightPlan& p) {
 // Streams trajectory rows.
 class TrajectoryWriter {
  public:
-  TrajectoryWriter(const std::filesystem::path& path, const LandingFrame& L, const TerrainSource& terrain)
+  TrajectoryWriter(const std::filesystem::path& path, const LandingFrame& L,
+                   const TerrainSource& terrain)
       : file_(path), L_(L), terrain_(terrain) {
-    file_.stream() << "t_s,phase,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,east_m,north_m,up_m,lat_deg,lon_deg,"
-                      "altitude_m,height_m,speed_mps,mass_kg,thrust_n,throttle\n";
+    file_.stream()
+        << "t_s,phase,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,east_m,north_m,up_m,lat_deg,lon_deg,"
+           "altitude_m,height_m,speed_mps,mass_kg,thrust_n,throttle\n";
   }
   void Append(const FlightSample& s) {
     const Eigen::Vector3d p = s.y.head<3>();
@@ -56,11 +68,12 @@ class TrajectoryWriter {
     const Geodetic g = Ellipsoid::Moon().CalcGeodetic(p);
     const double h = g.alt_m - terrain_.CalcHeight(g.lat_rad, g.lon_rad);
     file_.stream() << fmt::format(
-        "{:.6f},{},{:.4f},{:.4f},{:.4f},{:.6f},{:.6f},{:.6f},{:.4f},{:.4f},{:.4f},{:.9f},{:.9f},{:.4f},{:.4f},"
+        "{:.6f},{},{:.4f},{:.4f},{:.4f},{:.6f},{:.6f},{:.6f},{:.4f},{:.4f},{:.4f},{:.9f},{:.9f},{:."
+        "4f},{:.4f},"
         "{:.6f},{:.4f},{:.3f},{:.6f}\n",
-        s.t_s, FlightPhaseToString(s.phase), p.x(), p.y(), p.z(), v.x(), v.y(), v.z(), pl.x(), pl.y(),
-        pl.z(), g.lat_rad * kRadToDeg, g.lon_rad * kRadToDeg, g.alt_m, h, v.norm(), s.y[6], s.thrust_n,
-        s.throttle);
+        s.t_s, FlightPhaseToString(s.phase), p.x(), p.y(), p.z(), v.x(), v.y(), v.z(), pl.x(),
+        pl.y(), pl.z(), g.lat_rad * kRadToDeg, g.lon_rad * kRadToDeg, g.alt_m, h, v.norm(), s.y[6],
+        s.thrust_n, s.throttle);
     ++rows_;
   }
   void Commit() { file_.Commit(); }
@@ -87,7 +100,9 @@ nlohmann::json TargetingJson(const TargetingResult& t) {
   for (const auto& it : t.iterations) {
     nlohmann::json r = nlohmann::json::array();
     for (double x : it.residuals) r.push_back(Num(x));
-    its.push_back({{"iteration", it.iteration}, {"plan", PlanJson(it.plan)}, {"residuals", r},
+    its.push_back({{"iteration", it.iteration},
+                   {"plan", PlanJson(it.plan)},
+                   {"residuals", r},
                    {"norm", Num(it.norm)}});
   }
   j["history"] = its;
@@ -119,12 +134,13 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
     }
   } closer{log_partial, out_dir / "run.log"};
 
-  spdlog::info("scenario {} ({}), vehicle {}, site ({:.4f}, {:.4f}) deg", sc.name, sc.source, sc.vehicle.name,
-               sc.site_lat_rad * kRadToDeg, sc.site_lon_rad * kRadToDeg);
+  spdlog::info("scenario {} ({}), vehicle {}, site ({:.4f}, {:.4f}) deg", sc.name, sc.source,
+               sc.vehicle.name, sc.site_lat_rad * kRadToDeg, sc.site_lon_rad * kRadToDeg);
   WriteFileAtomically(out_dir / "config.resolved.yaml", FormatResolvedScenario(sc));
 
   // --- world ---
-  const std::unique_ptr<GravityModel> gravity = MakeGravityModel(sc.gravity.spec, sc.gravity.degree);
+  const std::unique_ptr<GravityModel> gravity =
+      MakeGravityModel(sc.gravity.spec, sc.gravity.degree);
   std::unique_ptr<GravityModel> targeting_gravity;
   if (gravity->degree() > sc.gravity.targeting_degree) {
     targeting_gravity = MakeGravityModel(sc.gravity.spec, sc.gravity.targeting_degree);
@@ -160,7 +176,8 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
   js["vehicle"] = sc.vehicle.name;
   js["gravity"] = gravity->description();
   js["terrain"] = terrain->description();
-  js["site"] = {{"lat_deg", sc.site_lat_rad * kRadToDeg}, {"lon_deg", sc.site_lon_rad * kRadToDeg},
+  js["site"] = {{"lat_deg", sc.site_lat_rad * kRadToDeg},
+                {"lon_deg", sc.site_lon_rad * kRadToDeg},
                 {"terrain_height_m", site_h}};
 
   // --- targeting ---
@@ -173,14 +190,16 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
     topt.measure_periapsis = true;
     topt.limit_propellant = false;
     FlightSimulator tsim(tw, sc.orbit, sc.guidance, topt);
-    FlightPlan guess = CalcInitialGuess(tsim, sc.targeting, sc.vehicle, sc.flight.pdi_altitude_m,
-                                        gravity->gm(), sc.orbit.initial_phase_rad,
-                                        sc.guidance.approach.gate_range_m);
-    guess.deorbit_delta_v_mps = sc.targeting.solve_delta_v ? guess.deorbit_delta_v_mps : sc.deorbit_delta_v_mps;
+    FlightPlan guess =
+        CalcInitialGuess(tsim, sc.targeting, sc.vehicle, sc.flight.pdi_altitude_m, gravity->gm(),
+                         sc.orbit.initial_phase_rad, sc.guidance.approach.gate_range_m);
+    guess.deorbit_delta_v_mps =
+        sc.targeting.solve_delta_v ? guess.deorbit_delta_v_mps : sc.deorbit_delta_v_mps;
     if (!sc.targeting.solve_delta_v) guess.deorbit_delta_v_mps = sc.deorbit_delta_v_mps;
     spdlog::info("targeting: first guess deorbit t={:.1f} s dV={:.3f} m/s braking {:.1f} s",
                  guess.deorbit_time_s, guess.deorbit_delta_v_mps, guess.braking_duration_s);
-    summary.targeting = SolveFlightPlan(tsim, sc.targeting, guess, [](const std::string& s) { spdlog::info("{}", s); });
+    summary.targeting = SolveFlightPlan(tsim, sc.targeting, guess,
+                                        [](const std::string& s) { spdlog::info("{}", s); });
     if (summary.targeting.success && targeting_gravity) {
       // Polish on the full field (warm start: a few iterations).
       FlightWorld fw = world;
@@ -188,7 +207,8 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
       TargetingConfig tc = sc.targeting;
       tc.optimize_propellant = false;
       const TargetingResult polished =
-          SolveFlightPlan(fsim, tc, summary.targeting.plan, [](const std::string& s) { spdlog::info("{} [full field]", s); });
+          SolveFlightPlan(fsim, tc, summary.targeting.plan,
+                          [](const std::string& s) { spdlog::info("{} [full field]", s); });
       TargetingResult merged = summary.targeting;
       merged.success = polished.success;
       merged.message = polished.message + " (after the full-field polish)";
@@ -203,14 +223,16 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
     }
   }
   summary.targeting_wall_time_s = Seconds(t_target, Clock::now());
-  spdlog::info("targeting: {} ({:.2f} s wall)", summary.targeting.message, summary.targeting_wall_time_s);
+  spdlog::info("targeting: {} ({:.2f} s wall)", summary.targeting.message,
+               summary.targeting_wall_time_s);
   js["targeting"] = TargetingJson(summary.targeting);
   if (!summary.targeting.success) {
     js["outcome"] = OutcomeToString(Outcome::kTargetingFailed);
     js["reason"] = summary.targeting.message;
     WriteFileAtomically(out_dir / "summary.json", js.dump(2) + "\n");
     summary.flight.outcome = Outcome::kTargetingFailed;
-    throw ConfigError(sc.source, 0, "targeting", "the gates cannot be met: " + summary.targeting.message);
+    throw ConfigError(sc.source, 0, "targeting",
+                      "the gates cannot be met: " + summary.targeting.message);
   }
 
   // --- sensors ---
@@ -294,10 +316,11 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
     const double energy = 0.5 * v_I.squaredNorm() - mu / p.norm();
     const double a = -mu / (2.0 * energy);
     const double e = (((v_I.squaredNorm() - mu / p.norm()) * p - p.dot(v_I) * v_I) / mu).norm();
-    js["periapsis"] = {{"altitude_m", Num(fr.periapsis_altitude_m)},
-                       {"time_s", Num(fr.periapsis_time_s)},
-                       {"kepler_radius_m", Num(a * (1.0 - e))},
-                       {"kepler_altitude_above_equatorial_radius_m", Num(a * (1.0 - e) - Ellipsoid::Moon().a())}};
+    js["periapsis"] = {
+        {"altitude_m", Num(fr.periapsis_altitude_m)},
+        {"time_s", Num(fr.periapsis_time_s)},
+        {"kepler_radius_m", Num(a * (1.0 - e))},
+        {"kepler_altitude_above_equatorial_radius_m", Num(a * (1.0 - e) - Ellipsoid::Moon().a())}};
   }
   js["gate_errors"] = {{"approach_position_m", Num(fr.gate_position_error_L.norm())},
                        {"approach_velocity_mps", Num(fr.gate_velocity_error_L.norm())},
@@ -314,14 +337,14 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
 
   summary.wall_time_s = Seconds(t_start, Clock::now());
   const double t_end = fr.final_state.t_s;
-  spdlog::info("outcome {}: {} | t = {:.1f} s, mass {:.1f} kg, {} integrator steps", OutcomeToString(fr.outcome),
-               fr.reason, t_end, m_end, fr.steps);
+  spdlog::info("outcome {}: {} | t = {:.1f} s, mass {:.1f} kg, {} integrator steps",
+               OutcomeToString(fr.outcome), fr.reason, t_end, m_end, fr.steps);
   if (td) {
     spdlog::info("touchdown: position error {:.3f} m, vertical {:.3f} m/s, horizontal {:.3f} m/s",
                  td->p_L.head<2>().norm(), std::abs(td->v_L.z()), td->v_L.head<2>().norm());
   }
-  spdlog::info("wall time {:.2f} s (targeting {:.2f} s, flight {:.2f} s: {:.0f}x real time)", summary.wall_time_s,
-               summary.targeting_wall_time_s, summary.flight_wall_time_s,
+  spdlog::info("wall time {:.2f} s (targeting {:.2f} s, flight {:.2f} s: {:.0f}x real time)",
+               summary.wall_time_s, summary.targeting_wall_time_s, summary.flight_wall_time_s,
                t_end / std::max(summary.flight_wall_time_s, 1e-9));
   return summary;
 }

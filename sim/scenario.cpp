@@ -10,7 +10,8 @@
 namespace trnsim {
 namespace {
 
-constexpr const char* kEmbeddedNominal = R"YAML(# Embedded nominal LSAM descent (trnsim run with no scenario).
+constexpr const char* kEmbeddedNominal =
+    R"YAML(# Embedded nominal LSAM descent (trnsim run with no scenario).
 name: nominal_lsam_embedded
 seed: 1
 perfect_nav: true
@@ -98,9 +99,10 @@ ScenarioConfig LoadScenario(const ConfigNode& root) {
       std::filesystem::path p;
       g.ReadPath("model", &p);
       if (!std::filesystem::exists(p)) {
-        g.Fail("model", "gravity file " + p.string() +
-                            " does not exist (the real data lives in ../shared/data/moon beside the "
-                            "repository; see README)");
+        g.Fail("model",
+               "gravity file " + p.string() +
+                   " does not exist (the real data lives in ../shared/data/moon beside the "
+                   "repository; see README)");
       }
       s.gravity.spec = p.string();
     }
@@ -115,7 +117,8 @@ ScenarioConfig LoadScenario(const ConfigNode& root) {
     const ConfigNode t = root.Child("terrain");
     std::vector<bool> own_site;
     for (const ConfigNode& layer : t.Sequence("layers")) {
-      own_site.push_back(!layer.Has("procedural") || layer.Child("procedural").Has("site_lat_deg") ||
+      own_site.push_back(!layer.Has("procedural") ||
+                         layer.Child("procedural").Has("site_lat_deg") ||
                          layer.Child("procedural").Has("site_lon_deg"));
     }
     s.terrain = LoadTerrainStackConfig(t);
@@ -172,9 +175,10 @@ ScenarioConfig LoadScenario(const ConfigNode& root) {
   s.guidance = LoadDescentGuidanceConfig(root.Child("guidance"));
   s.targeting = LoadTargetingConfig(root.Child("targeting"));
   if (s.targeting.periapsis_altitude_m >= s.flight.pdi_altitude_m) {
-    root.Child("targeting").Fail("periapsis_altitude_m",
-                                 fmt::format("must be below the PDI altitude ({} m) so that PDI happens",
-                                             s.flight.pdi_altitude_m));
+    root.Child("targeting")
+        .Fail("periapsis_altitude_m",
+              fmt::format("must be below the PDI altitude ({} m) so that PDI happens",
+                          s.flight.pdi_altitude_m));
   }
   if (s.flight.pdi_altitude_m >= s.orbit.altitude_m) {
     root.Child("pdi").Fail("altitude_m", "PDI altitude must be below the orbit altitude");
@@ -202,7 +206,8 @@ ScenarioConfig LoadScenario(const ConfigNode& root) {
     l.Read("max_touchdown_horizontal_speed_mps", &s.flight.max_touchdown_horizontal_speed_mps);
     l.CheckPositive("max_flight_time_s", s.flight.max_flight_time_s);
     l.CheckPositive("max_touchdown_vertical_speed_mps", s.flight.max_touchdown_vertical_speed_mps);
-    l.CheckPositive("max_touchdown_horizontal_speed_mps", s.flight.max_touchdown_horizontal_speed_mps);
+    l.CheckPositive("max_touchdown_horizontal_speed_mps",
+                    s.flight.max_touchdown_horizontal_speed_mps);
     l.Finish();
   }
   root.Finish();
@@ -223,10 +228,11 @@ std::string FormatResolvedScenario(const ScenarioConfig& s) {
   const auto& t = s.targeting;
   std::string out;
   out += fmt::format("# Resolved configuration of {} (every value, defaults included)\n", s.source);
-  out += fmt::format("name: {}\nseed: {}\nrun_index: {}\nperfect_nav: {}\n", s.name, s.seed, s.run_index,
-                     s.perfect_nav ? "true" : "false");
+  out += fmt::format("name: {}\nseed: {}\nrun_index: {}\nperfect_nav: {}\n", s.name, s.seed,
+                     s.run_index, s.perfect_nav ? "true" : "false");
   out += fmt::format(
-      "vehicle:\n  name: {}\n  mass_kg: {}\n  propellant_kg: {}\n  main_engine: {{count: {}, thrust_n: {}, "
+      "vehicle:\n  name: {}\n  mass_kg: {}\n  propellant_kg: {}\n  main_engine: {{count: {}, "
+      "thrust_n: {}, "
       "isp_s: {}, throttle_min: {}, throttle_max: {}}}\n",
       v.name, FormatDouble(v.mass_kg), FormatDouble(v.propellant_kg), v.main_engine.count,
       FormatDouble(v.main_engine.thrust_n), FormatDouble(v.main_engine.isp_s),
@@ -235,18 +241,21 @@ std::string FormatResolvedScenario(const ScenarioConfig& s) {
     out += fmt::format("  rcs: {{count: {}, thrust_n: {}, isp_s: {}}}\n", v.rcs.count,
                        FormatDouble(v.rcs.thrust_n), FormatDouble(v.rcs.isp_s));
   }
-  out += fmt::format("site: {{lat_deg: {}, lon_deg: {}}}\n", FormatDouble(s.site_lat_rad * kRadToDeg),
-                     FormatDouble(s.site_lon_rad * kRadToDeg));
-  out += fmt::format("gravity: {{model: \"{}\", degree: {}, targeting_degree: {}}}\n", s.gravity.spec,
-                     s.gravity.degree, s.gravity.targeting_degree);
+  out +=
+      fmt::format("site: {{lat_deg: {}, lon_deg: {}}}\n", FormatDouble(s.site_lat_rad * kRadToDeg),
+                  FormatDouble(s.site_lon_rad * kRadToDeg));
+  out += fmt::format("gravity: {{model: \"{}\", degree: {}, targeting_degree: {}}}\n",
+                     s.gravity.spec, s.gravity.degree, s.gravity.targeting_degree);
   out += "terrain:\n";
-  out += std::string("  base: ") + (s.terrain.base ? "\"" + s.terrain.base->path.string() + "\"" : "ellipsoid") + "\n";
+  out += std::string("  base: ") +
+         (s.terrain.base ? "\"" + s.terrain.base->path.string() + "\"" : "ellipsoid") + "\n";
   out += "  layers:\n";
   for (const auto& l : s.terrain.layers) {
     if (l.kind == TerrainLayerConfig::Kind::kProcedural) {
       const auto& p = l.procedural;
       out += fmt::format(
-          "    - procedural: {{site_lat_deg: {}, site_lon_deg: {}, size_m: [{}, {}], resolution_m: {}, "
+          "    - procedural: {{site_lat_deg: {}, site_lon_deg: {}, size_m: [{}, {}], resolution_m: "
+          "{}, "
           "base_height_m: {}, seed: {}}}\n",
           FormatDouble(p.site_lat_rad * kRadToDeg), FormatDouble(p.site_lon_rad * kRadToDeg),
           FormatDouble(p.size_east_m), FormatDouble(p.size_north_m), FormatDouble(p.resolution_m),
@@ -255,10 +264,11 @@ std::string FormatResolvedScenario(const ScenarioConfig& s) {
       out += fmt::format("    - dem: \"{}\"\n", l.dem.path.string());
     }
   }
-  out += fmt::format("orbit: {{altitude_m: {}, initial_phase_deg: {}}}\n", FormatDouble(s.orbit.altitude_m),
+  out += fmt::format("orbit: {{altitude_m: {}, initial_phase_deg: {}}}\n",
+                     FormatDouble(s.orbit.altitude_m),
                      FormatDouble(s.orbit.initial_phase_rad * kRadToDeg));
-  out += fmt::format("deorbit: {{burn: {}, delta_v_mps: {}}}\n", BurnModelToString(s.flight.burn_model),
-                     FormatDouble(s.deorbit_delta_v_mps));
+  out += fmt::format("deorbit: {{burn: {}, delta_v_mps: {}}}\n",
+                     BurnModelToString(s.flight.burn_model), FormatDouble(s.deorbit_delta_v_mps));
   out += fmt::format("pdi: {{altitude_m: {}}}\n", FormatDouble(s.flight.pdi_altitude_m));
   out += fmt::format("guidance:\n  rate_hz: {}\n  freeze_tgo_s: {}\n", FormatDouble(g.rate_hz),
                      FormatDouble(g.freeze_tgo_s));
@@ -277,14 +287,18 @@ std::string FormatResolvedScenario(const ScenarioConfig& s) {
       "targeting:\n  periapsis_altitude_m: {}\n  solve_delta_v: {}\n  ignition_throttle: {}\n"
       "  peak_throttle: {}\n  max_braking_throttle: {}\n  max_iterations: {}\n"
       "  periapsis_tolerance_m: {}\n  throttle_tolerance: {}\n"
-      "  max_gate_position_error_m: {}\n  max_gate_velocity_error_mps: {}\n  optimize_propellant: {}\n"
-      "  optimize_max_throttle: {}\n  optimize_min_ignition_throttle: {}\n  optimize_iterations: {}\n",
+      "  max_gate_position_error_m: {}\n  max_gate_velocity_error_mps: {}\n  optimize_propellant: "
+      "{}\n"
+      "  optimize_max_throttle: {}\n  optimize_min_ignition_throttle: {}\n  optimize_iterations: "
+      "{}\n"
+      "  scan_start_fraction: {}\n  scan_growth: {}\n",
       FormatDouble(t.periapsis_altitude_m), t.solve_delta_v ? "true" : "false",
-      FormatDouble(t.ignition_throttle), FormatDouble(t.peak_throttle), FormatDouble(t.max_braking_throttle),
-      t.max_iterations, FormatDouble(t.periapsis_tolerance_m), FormatDouble(t.throttle_tolerance),
-      FormatDouble(t.max_gate_position_error_m), FormatDouble(t.max_gate_velocity_error_mps),
-      t.optimize_propellant ? "true" : "false", FormatDouble(t.optimize_max_throttle),
-      FormatDouble(t.optimize_min_ignition_throttle), t.optimize_iterations);
+      FormatDouble(t.ignition_throttle), FormatDouble(t.peak_throttle),
+      FormatDouble(t.max_braking_throttle), t.max_iterations, FormatDouble(t.periapsis_tolerance_m),
+      FormatDouble(t.throttle_tolerance), FormatDouble(t.max_gate_position_error_m),
+      FormatDouble(t.max_gate_velocity_error_mps), t.optimize_propellant ? "true" : "false",
+      FormatDouble(t.optimize_max_throttle), FormatDouble(t.optimize_min_ignition_throttle),
+      t.optimize_iterations, FormatDouble(t.scan_start_fraction), FormatDouble(t.scan_growth));
   if (s.sensors) {
     out += "sensors:\n";
     std::string dump = s.sensors->Dump();
@@ -296,13 +310,15 @@ std::string FormatResolvedScenario(const ScenarioConfig& s) {
       pos = nl + 1;
     }
   }
-  out += fmt::format("output: {{rate_hz: {}, terrain_map_half_width_m: {}, terrain_map_points: {}}}\n",
-                     FormatDouble(s.output.rate_hz), FormatDouble(s.output.terrain_map_half_width_m),
-                     s.output.terrain_map_points);
+  out +=
+      fmt::format("output: {{rate_hz: {}, terrain_map_half_width_m: {}, terrain_map_points: {}}}\n",
+                  FormatDouble(s.output.rate_hz), FormatDouble(s.output.terrain_map_half_width_m),
+                  s.output.terrain_map_points);
   out += fmt::format(
       "limits: {{max_flight_time_s: {}, max_touchdown_vertical_speed_mps: {}, "
       "max_touchdown_horizontal_speed_mps: {}}}\n",
-      FormatDouble(s.flight.max_flight_time_s), FormatDouble(s.flight.max_touchdown_vertical_speed_mps),
+      FormatDouble(s.flight.max_flight_time_s),
+      FormatDouble(s.flight.max_touchdown_vertical_speed_mps),
       FormatDouble(s.flight.max_touchdown_horizontal_speed_mps));
   return out;
 }

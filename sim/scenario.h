@@ -33,9 +33,9 @@
 namespace trnsim {
 
 struct GravityChoice {
-  std::string spec = "builtin";   ///< "point-mass", "builtin" or a resolved file path
-  int degree = -1;                ///< -1: all of the model
-  int targeting_degree = 8;       ///< the targeter's (cheaper) truncation of the same field
+  std::string spec = "builtin";  ///< "point-mass", "builtin" or a resolved file path
+  int degree = -1;               ///< -1: all of the model
+  int targeting_degree = 8;      ///< the targeter's (cheaper) truncation of the same field
 };
 
 struct OutputConfig {
@@ -46,7 +46,7 @@ struct OutputConfig {
 
 struct ScenarioConfig {
   std::string name = "scenario";
-  std::string source;             ///< file name (or "<embedded nominal>")
+  std::string source;  ///< file name (or "<embedded nominal>")
   uint64_t seed = 1;
   uint64_t run_index = 0;
   bool perfect_nav = true;

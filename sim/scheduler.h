@@ -47,8 +47,8 @@ namespace trnsim {
 /// What a model may read at a tick (all references valid during Update).
 struct ModelContext {
   FlightPhase phase = FlightPhase::kOrbit;
-  const TerrainSource* terrain = nullptr;   ///< truth terrain
-  const RayCaster* ray_caster = nullptr;    ///< ray queries against the truth terrain
+  const TerrainSource* terrain = nullptr;  ///< truth terrain
+  const RayCaster* ray_caster = nullptr;   ///< ray queries against the truth terrain
   const LandingFrame* landing_frame = nullptr;
 };
 
@@ -58,7 +58,9 @@ class ScheduledModel {
   virtual std::string name() const = 0;
   virtual SimTime period() const = 0;
   virtual bool RunsInPhase(FlightPhase phase) const = 0;
-  virtual bool IsActive(FlightPhase /*phase*/, const KinematicState& /*truth*/) const { return true; }
+  virtual bool IsActive(FlightPhase /*phase*/, const KinematicState& /*truth*/) const {
+    return true;
+  }
   virtual void Update(SimTime t, const KinematicState& truth, const ModelContext& context) = 0;
   /// Writes/commits the model's outputs under out_dir (empty: write nothing).
   virtual void Finish(const std::filesystem::path& out_dir) = 0;

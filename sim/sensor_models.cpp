@@ -24,7 +24,9 @@ bool IsDescentPhase(FlightPhase p) {
 class AltimeterModel final : public ScheduledModel {
  public:
   AltimeterModel(std::string name, const AltimeterConfig& config, Rng rng)
-      : name_(std::move(name)), sensor_(config, rng), period_(SimTime::PeriodOfRate(config.rate_hz)) {}
+      : name_(std::move(name)),
+        sensor_(config, rng),
+        period_(SimTime::PeriodOfRate(config.rate_hz)) {}
   std::string name() const override { return name_; }
   SimTime period() const override { return period_; }
   bool RunsInPhase(FlightPhase phase) const override { return IsDescentPhase(phase); }
@@ -81,17 +83,20 @@ class VelocimeterModel final : public ScheduledModel {
 
 ScheduledModelRegistry MakeDefaultModelRegistry() {
   ScheduledModelRegistry r;
-  r.Register("altimeter", [](const std::string& name, const ConfigNode& cfg,
-                             const ModelBuildContext& ctx) -> std::unique_ptr<ScheduledModel> {
-    cfg.MarkUsed("type");
-    return std::make_unique<AltimeterModel>(name, LoadAltimeterConfig(cfg), ctx.streams->Stream(name));
-  });
-  r.Register("velocimeter", [](const std::string& name, const ConfigNode& cfg,
-                               const ModelBuildContext& ctx) -> std::unique_ptr<ScheduledModel> {
-    cfg.MarkUsed("type");
-    return std::make_unique<VelocimeterModel>(name, LoadVelocimeterConfig(cfg),
-                                              ctx.streams->Stream(name));
-  });
+  r.Register("altimeter",
+             [](const std::string& name, const ConfigNode& cfg,
+                const ModelBuildContext& ctx) -> std::unique_ptr<ScheduledModel> {
+               cfg.MarkUsed("type");
+               return std::make_unique<AltimeterModel>(name, LoadAltimeterConfig(cfg),
+                                                       ctx.streams->Stream(name));
+             });
+  r.Register("velocimeter",
+             [](const std::string& name, const ConfigNode& cfg,
+                const ModelBuildContext& ctx) -> std::unique_ptr<ScheduledModel> {
+               cfg.MarkUsed("type");
+               return std::make_unique<VelocimeterModel>(name, LoadVelocimeterConfig(cfg),
+                                                         ctx.streams->Stream(name));
+             });
   RegisterCameraModel(&r);  // camera area: sim/camera_model.h
   RegisterLidarModels(&r);  // lidar area: sim/lidar_models.h
   return r;

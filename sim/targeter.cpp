@@ -65,7 +65,8 @@ FlightPlan CalcInitialGuess(const FlightSimulator& sim, const TargetingConfig& c
   const double cos_nu = std::clamp((p / r_pdi - 1.0) / e, -1.0, 1.0);
   const double nu_pdi = std::acos(cos_nu);  // true anomaly of PDI before periapsis
   const double v_pdi = std::sqrt(gm * (2.0 / r_pdi - 1.0 / a));
-  const double m0 = vehicle.mass_kg * std::exp(-plan.deorbit_delta_v_mps / vehicle.exhaust_velocity_mps());
+  const double m0 =
+      vehicle.mass_kg * std::exp(-plan.deorbit_delta_v_mps / vehicle.exhaust_velocity_mps());
   const double a_max = vehicle.thrust_at(1.0) / m0;
   const double u_mean = config.peak_throttle;
   const double mass_gain = std::exp(0.5 * v_pdi / vehicle.exhaust_velocity_mps());
@@ -78,9 +79,7 @@ FlightPlan CalcInitialGuess(const FlightSimulator& sim, const TargetingConfig& c
   return plan;
 }
 
-namespace {
-
-}  // namespace
+namespace {}  // namespace
 
 namespace {
 
@@ -124,7 +123,8 @@ TargetingResult Solve(FlightSimulator& sim, const TargetingConfig& cfg, double u
     Inner cur = inner_eval(*p);
     // A periapsis above PDI: lower it first by the delta-V (secant on the periapsis).
     for (int k = 0; k < 20 && !cur.ok && dv_free && std::isfinite(cur.periapsis_m); ++k) {
-      p->deorbit_delta_v_mps += (cur.periapsis_m - cfg.periapsis_altitude_m) / 4400.0;  // ~4.4 km per m/s
+      p->deorbit_delta_v_mps +=
+          (cur.periapsis_m - cfg.periapsis_altitude_m) / 4400.0;  // ~4.4 km per m/s
       cur = inner_eval(*p);
     }
     if (!cur.ok) {
@@ -141,8 +141,10 @@ TargetingResult Solve(FlightSimulator& sim, const TargetingConfig& cfg, double u
       const double h[2] = {0.05, 0.0005};
       for (int j = 0; j < n; ++j) {
         FlightPlan q = *p;
-        if (j == 0) q.deorbit_time_s += h[0];
-        else q.deorbit_delta_v_mps += h[1];
+        if (j == 0)
+          q.deorbit_time_s += h[0];
+        else
+          q.deorbit_delta_v_mps += h[1];
         const Inner e = inner_eval(q);
         if (!e.ok) return false;
         J.col(j) = (e.r.head(n) - cur.r.head(n)) / h[j];
@@ -212,13 +214,16 @@ TargetingResult Solve(FlightSimulator& sim, const TargetingConfig& cfg, double u
     it.iteration = iteration++;
     it.plan = p;
     it.residuals = {in.r[0], in.r[1], std::isfinite(o.g) ? o.g / 0.01 : std::nan("")};
-    it.norm = Eigen::Vector3d(it.residuals[0], it.residuals[1], std::isfinite(o.g) ? o.g / 0.01 : 0.0).norm();
+    it.norm =
+        Eigen::Vector3d(it.residuals[0], it.residuals[1], std::isfinite(o.g) ? o.g / 0.01 : 0.0)
+            .norm();
     out.iterations.push_back(it);
-    log(fmt::format(
-        "targeter{} iter {:2d}: braking T={:.3f} s -> deorbit t={:.3f} s dV={:.4f} m/s | periapsis {:.1f} m, "
-        "PDI throttle {:.4f}, peak braking throttle {:.4f}, gate {}",
-        tag, it.iteration, T, p.deorbit_time_s, p.deorbit_delta_v_mps, in.periapsis_m, in.u0, o.peak,
-        o.flight.FindEvent("approach") ? "reached" : "missed"));
+    log(
+        fmt::format("targeter{} iter {:2d}: braking T={:.3f} s -> deorbit t={:.3f} s dV={:.4f} m/s "
+                    "| periapsis {:.1f} m, "
+                    "PDI throttle {:.4f}, peak braking throttle {:.4f}, gate {}",
+                    tag, it.iteration, T, p.deorbit_time_s, p.deorbit_delta_v_mps, in.periapsis_m,
+                    in.u0, o.peak, o.flight.FindEvent("approach") ? "reached" : "missed"));
     return o;
   };
 
@@ -278,8 +283,10 @@ TargetingResult Solve(FlightSimulator& sim, const TargetingConfig& cfg, double u
   if (gate) out.propellant_to_gate_kg = sim.initial_state()[6] - gate->mass_kg;
   if (!bracketed || !best.ok || !(std::abs(best.g) <= cfg.throttle_tolerance)) {
     out.message = fmt::format(
-        "targeter did not converge after {} trajectories: PDI throttle {:.3f} and peak braking throttle "
-        "{:.3f} (last {:.4f}) with the periapsis at {:.0f} m cannot be met together; the gates cannot be "
+        "targeter did not converge after {} trajectories: PDI throttle {:.3f} and peak braking "
+        "throttle "
+        "{:.3f} (last {:.4f}) with the periapsis at {:.0f} m cannot be met together; the gates "
+        "cannot be "
         "met with this vehicle and design",
         out.flights, u_ign, u_peak, best.peak, cfg.periapsis_altitude_m);
     return out;
@@ -291,14 +298,16 @@ TargetingResult Solve(FlightSimulator& sim, const TargetingConfig& cfg, double u
   if (const PhaseStats* br = best.flight.FindPhase(FlightPhase::kBraking);
       br && br->max_throttle_demand > max_throttle + 1e-9) {
     out.message = fmt::format(
-        "the braking phase needs throttle {:.3f} > the engine's {:.3f}: the gates cannot be met with this "
+        "the braking phase needs throttle {:.3f} > the engine's {:.3f}: the gates cannot be met "
+        "with this "
         "vehicle (lower targeting.ignition_throttle)",
         br->max_throttle_demand, max_throttle);
     return out;
   }
   const double pos_err = best.flight.gate_position_error_L.norm();
   const double vel_err = best.flight.gate_velocity_error_L.norm();
-  if (!(pos_err <= cfg.max_gate_position_error_m) || !(vel_err <= cfg.max_gate_velocity_error_mps)) {
+  if (!(pos_err <= cfg.max_gate_position_error_m) ||
+      !(vel_err <= cfg.max_gate_velocity_error_mps)) {
     out.message = fmt::format(
         "approach gate missed by {:.2f} m and {:.3f} m/s (limits {:.1f} m, {:.2f} m/s)", pos_err,
         vel_err, cfg.max_gate_position_error_m, cfg.max_gate_velocity_error_mps);
@@ -307,13 +316,15 @@ TargetingResult Solve(FlightSimulator& sim, const TargetingConfig& cfg, double u
   if (const PhaseStats* br = best.flight.FindPhase(FlightPhase::kBraking);
       br && br->min_throttle_demand_before_peak < 0.9 * br->first_throttle_demand) {
     // The inefficient branch (see targeter.h): say so rather than fly it silently.
-    log(fmt::format("targeter{}: warning: the braking throttle sags to {:.3f} before its peak (the long, "
-                    "inefficient braking branch)",
-                    tag, br->min_throttle_demand_before_peak));
+    log(fmt::format(
+        "targeter{}: warning: the braking throttle sags to {:.3f} before its peak (the long, "
+        "inefficient braking branch)",
+        tag, br->min_throttle_demand_before_peak));
   }
   out.success = true;
-  out.message = fmt::format("converged in {} iterations, {} trajectories; gate errors {:.3f} m, {:.4f} m/s",
-                            out.iterations.size(), out.flights, pos_err, vel_err);
+  out.message =
+      fmt::format("converged in {} iterations, {} trajectories; gate errors {:.3f} m, {:.4f} m/s",
+                  out.iterations.size(), out.flights, pos_err, vel_err);
   return out;
 }
 
@@ -322,17 +333,17 @@ TargetingResult Solve(FlightSimulator& sim, const TargetingConfig& cfg, double u
 TargetingResult SolveFlightPlan(FlightSimulator& sim, const TargetingConfig& cfg,
                                 const FlightPlan& initial_guess,
                                 const std::function<void(const std::string&)>& log) {
-  TargetingResult nominal =
-      Solve(sim, cfg, cfg.ignition_throttle, cfg.peak_throttle, cfg.max_braking_throttle,
-            initial_guess, log, "");
+  TargetingResult nominal = Solve(sim, cfg, cfg.ignition_throttle, cfg.peak_throttle,
+                                  cfg.max_braking_throttle, initial_guess, log, "");
   if (!nominal.success || !cfg.optimize_propellant) return nominal;
 
   // Optimizer: golden-section search over the ignition throttle; candidates
   // whose braking throttle exceeds optimize_max_throttle are rejected.
-  log(fmt::format("optimizer: nominal propellant to the gate {:.1f} kg; searching ignition throttle in "
-                  "[{:.2f}, {:.2f}] with peak throttle {:.3f}",
-                  nominal.propellant_to_gate_kg, cfg.optimize_min_ignition_throttle,
-                  cfg.optimize_max_throttle, cfg.optimize_max_throttle));
+  log(fmt::format(
+      "optimizer: nominal propellant to the gate {:.1f} kg; searching ignition throttle in "
+      "[{:.2f}, {:.2f}] with peak throttle {:.3f}",
+      nominal.propellant_to_gate_kg, cfg.optimize_min_ignition_throttle, cfg.optimize_max_throttle,
+      cfg.optimize_max_throttle));
   const double u_max = cfg.optimize_max_throttle;
   FlightPlan warm = nominal.plan;
   int flights = nominal.flights;
@@ -377,7 +388,8 @@ TargetingResult SolveFlightPlan(FlightSimulator& sim, const TargetingConfig& cfg
     nominal.nominal_plan = nominal.plan;
     nominal.nominal_propellant_to_gate_kg = nominal.propellant_to_gate_kg;
     nominal.optimized_ignition_throttle = cfg.ignition_throttle;
-    nominal.optimized_peak_throttle = nominal.gate_run.FindPhase(FlightPhase::kBraking)->max_throttle_demand;
+    nominal.optimized_peak_throttle =
+        nominal.gate_run.FindPhase(FlightPhase::kBraking)->max_throttle_demand;
     nominal.flights = flights;
     return nominal;
   }
@@ -385,12 +397,14 @@ TargetingResult SolveFlightPlan(FlightSimulator& sim, const TargetingConfig& cfg
   best.nominal_plan = nominal.plan;
   best.nominal_propellant_to_gate_kg = nominal.propellant_to_gate_kg;
   best.optimized_ignition_throttle = best_u;
-  best.optimized_peak_throttle = best.gate_run.FindPhase(FlightPhase::kBraking)->max_throttle_demand;
+  best.optimized_peak_throttle =
+      best.gate_run.FindPhase(FlightPhase::kBraking)->max_throttle_demand;
   best.flights = flights;
-  log(fmt::format("optimizer: ignition throttle {:.4f}, peak {:.3f}: propellant to the gate {:.1f} kg "
-                  "(nominal {:.1f} kg, saving {:.1f} kg)",
-                  best_u, u_max, best.propellant_to_gate_kg, nominal.propellant_to_gate_kg,
-                  nominal.propellant_to_gate_kg - best.propellant_to_gate_kg));
+  log(fmt::format(
+      "optimizer: ignition throttle {:.4f}, peak {:.3f}: propellant to the gate {:.1f} kg "
+      "(nominal {:.1f} kg, saving {:.1f} kg)",
+      best_u, u_max, best.propellant_to_gate_kg, nominal.propellant_to_gate_kg,
+      nominal.propellant_to_gate_kg - best.propellant_to_gate_kg));
   return best;
 }
 

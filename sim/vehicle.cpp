@@ -37,8 +37,9 @@ VehicleConfig LoadVehicleConfig(const ConfigNode& node) {
     node.Fail("propellant_kg", fmt::format("propellant must be >= 0, got {}", v.propellant_kg));
   }
   if (v.propellant_kg >= v.mass_kg) {
-    node.Fail("propellant_kg", fmt::format("propellant ({} kg) must be less than the total mass ({} kg)",
-                                           v.propellant_kg, v.mass_kg));
+    node.Fail("propellant_kg",
+              fmt::format("propellant ({} kg) must be less than the total mass ({} kg)",
+                          v.propellant_kg, v.mass_kg));
   }
   v.main_engine = LoadEngine(node.Child("main_engine"), true);
   if (node.Has("rcs")) {
@@ -49,10 +50,11 @@ VehicleConfig LoadVehicleConfig(const ConfigNode& node) {
   }
   const double weight_n = v.dry_mass_kg() * kLunarSurfaceGravity_mps2;
   if (v.max_thrust_n() <= weight_n) {
-    node.Fail("main_engine",
-              fmt::format("thrust-to-weight too low to land: full thrust {:.0f} N <= lunar weight at "
-                          "touchdown {:.0f} N (dry mass {:.0f} kg x 1.62 m/s^2)",
-                          v.max_thrust_n(), weight_n, v.dry_mass_kg()));
+    node.Fail(
+        "main_engine",
+        fmt::format("thrust-to-weight too low to land: full thrust {:.0f} N <= lunar weight at "
+                    "touchdown {:.0f} N (dry mass {:.0f} kg x 1.62 m/s^2)",
+                    v.max_thrust_n(), weight_n, v.dry_mass_kg()));
   }
   node.Finish();
   return v;

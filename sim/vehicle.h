@@ -41,10 +41,16 @@ struct VehicleConfig {
   EngineConfig rcs;  ///< listed, unused by the 3DOF dynamics
 
   double dry_mass_kg() const { return mass_kg - propellant_kg; }
-  double max_thrust_n() const { return main_engine.count * main_engine.thrust_n * main_engine.throttle_max; }
-  double min_thrust_n() const { return main_engine.count * main_engine.thrust_n * main_engine.throttle_min; }
+  double max_thrust_n() const {
+    return main_engine.count * main_engine.thrust_n * main_engine.throttle_max;
+  }
+  double min_thrust_n() const {
+    return main_engine.count * main_engine.thrust_n * main_engine.throttle_min;
+  }
   /// Total thrust at throttle u (fraction of rated thrust).
-  double thrust_at(double throttle) const { return throttle * main_engine.count * main_engine.thrust_n; }
+  double thrust_at(double throttle) const {
+    return throttle * main_engine.count * main_engine.thrust_n;
+  }
   /// Mass flow [kg/s] for a total thrust [N].
   double mass_flow_kgps(double thrust_n) const {
     return thrust_n / (main_engine.isp_s * kStandardGravity_mps2);

@@ -25,7 +25,8 @@ Descent Fly(const std::string& vehicle_file, double lat_deg, double lon_deg, dou
             BurnModel burn = BurnModel::kImpulsive) {
   static const std::unique_ptr<GravityModel> gravity = MakeGravityModel("point-mass", 0);
   static const EllipsoidTerrain terrain;
-  const VehicleConfig vehicle = LoadVehicleFile(testing::SourceDir() / "data/vehicles" / vehicle_file);
+  const VehicleConfig vehicle =
+      LoadVehicleFile(testing::SourceDir() / "data/vehicles" / vehicle_file);
   const LandingFrame L(lat_deg * kDegToRad, lon_deg * kDegToRad);
   FlightWorld world;
   world.gravity = gravity.get();
@@ -44,8 +45,9 @@ Descent Fly(const std::string& vehicle_file, double lat_deg, double lon_deg, dou
   topt.measure_periapsis = true;
   topt.limit_propellant = false;
   FlightSimulator tsim(world, orbit, guidance, topt);
-  const FlightPlan guess = CalcInitialGuess(tsim, tc, vehicle, opt.pdi_altitude_m, gravity->gm(),
-                                            orbit.initial_phase_rad, guidance.approach.gate_range_m);
+  const FlightPlan guess =
+      CalcInitialGuess(tsim, tc, vehicle, opt.pdi_altitude_m, gravity->gm(),
+                       orbit.initial_phase_rad, guidance.approach.gate_range_m);
   Descent d;
   d.targeting = SolveFlightPlan(tsim, tc, guess, [](const std::string&) {});
   opt.measure_periapsis = true;
@@ -88,7 +90,8 @@ TEST(Descent, LsamLandsOnTargetWithTheReferenceMassAndKeplerPeriapsis) {
   EXPECT_NEAR(d.flight.final_state.y[6], 27155.0, 0.03 * 27155.0);
   // Periapsis after the burn against the two-body prediction (point mass).
   const Eigen::Vector3d p = d.flight.post_deorbit.y.head<3>();
-  const Eigen::Vector3d v_I = d.flight.post_deorbit.y.segment<3>(3) + MoonAngularVelocity().cross(p);
+  const Eigen::Vector3d v_I =
+      d.flight.post_deorbit.y.segment<3>(3) + MoonAngularVelocity().cross(p);
   const double mu = MoonConstants::kGM_m3ps2;
   const double a = -mu / (2.0 * (0.5 * v_I.squaredNorm() - mu / p.norm()));
   const double e = (((v_I.squaredNorm() - mu / p.norm()) * p - p.dot(v_I) * v_I) / mu).norm();
@@ -103,7 +106,8 @@ TEST(Descent, LsamLandsOnTargetWithTheReferenceMassAndKeplerPeriapsis) {
 TEST(Descent, RoboticLanderLandsOnTarget) {
   const Descent d = Fly("robotic.yaml", 0.0, 23.5, 90.0);
   ExpectAccurateLanding(d);
-  EXPECT_GT(d.flight.final_state.y[6], LoadVehicleFile(testing::SourceDir() / "data/vehicles/robotic.yaml").dry_mass_kg());
+  EXPECT_GT(d.flight.final_state.y[6],
+            LoadVehicleFile(testing::SourceDir() / "data/vehicles/robotic.yaml").dry_mass_kg());
 }
 
 TEST(Descent, TargetsAnyLatitudeAndAzimuthWithAFiniteBurn) {

@@ -17,19 +17,21 @@ TEST(Guidance, QuadraticPlanReachesPositionVelocityAndAccelerationTargets) {
   const QuadraticPlan p = CalcQuadraticPlan(r, v, target, T);
   // Integrate the polynomial analytically to T.
   const Eigen::Vector3d vT = v + p.c0 * T + p.c1 * T * T / 2 + p.c2 * T * T * T / 3;
-  const Eigen::Vector3d rT = r + v * T + p.c0 * T * T / 2 + p.c1 * T * T * T / 6 + p.c2 * T * T * T * T / 12;
+  const Eigen::Vector3d rT =
+      r + v * T + p.c0 * T * T / 2 + p.c1 * T * T * T / 6 + p.c2 * T * T * T * T / 12;
   EXPECT_TRUE(testing::CompareMatrices(p.At(T), target.a_L, 1e-9));
   EXPECT_TRUE(testing::CompareMatrices(vT, target.v_L, 1e-7));
   EXPECT_TRUE(testing::CompareMatrices(rT, target.p_L, 1e-4));
   // Apollo's closed form for c0.
-  const Eigen::Vector3d c0 = target.a_L - 6.0 * (target.v_L + v) / T + 12.0 * (target.p_L - r) / (T * T);
+  const Eigen::Vector3d c0 =
+      target.a_L - 6.0 * (target.v_L + v) / T + 12.0 * (target.p_L - r) / (T * T);
   EXPECT_TRUE(testing::CompareMatrices(p.c0, c0, 1e-10));
 }
 
 TEST(Guidance, PhaseNamesRoundTrip) {
   for (FlightPhase p : {FlightPhase::kOrbit, FlightPhase::kDeorbitBurn, FlightPhase::kDescentCoast,
-                        FlightPhase::kBraking, FlightPhase::kApproach, FlightPhase::kVerticalDescent,
-                        FlightPhase::kLanded}) {
+                        FlightPhase::kBraking, FlightPhase::kApproach,
+                        FlightPhase::kVerticalDescent, FlightPhase::kLanded}) {
     EXPECT_EQ(StringToFlightPhase(FlightPhaseToString(p)), p);
   }
   EXPECT_THROW(StringToFlightPhase("hover"), std::invalid_argument);

@@ -15,8 +15,8 @@ namespace trnsim {
 namespace {
 
 constexpr double kGm = MoonConstants::kGM_m3ps2;
-constexpr double kInvariantTolerance = 1e-9;   // relative drift over one orbit
-constexpr double kEventTolerance_s = 1e-3;     // the requirement (< 1 ms)
+constexpr double kInvariantTolerance = 1e-9;  // relative drift over one orbit
+constexpr double kEventTolerance_s = 1e-3;    // the requirement (< 1 ms)
 
 // Inertial position and velocity of a state integrated in the rotating frame M.
 void ToInertial(double t, const SimState& y, Eigen::Vector3d* p_I, Eigen::Vector3d* v_I) {
@@ -82,7 +82,8 @@ TEST(Integrator, LocatesAConstantAccelerationCrossingToBelowAMillisecond) {
   y0[5] = v0;
   DormandPrince45 rk;
   rk.set_next_step_s(3.0);
-  const std::vector<EventFunction> events{{"z20", [](double, const SimState& y) { return y[2] - 20.0; }, -1}};
+  const std::vector<EventFunction> events{
+      {"z20", [](double, const SimState& y) { return y[2] - 20.0; }, -1}};
   const IntegrationResult r = rk.Integrate(f, 0.0, y0, 100.0, events);
   const double t_star = (v0 + std::sqrt(v0 * v0 + 2.0 * g * (z0 - 20.0))) / g;
   ASSERT_EQ(r.event_index, 0);
@@ -118,7 +119,8 @@ TEST(Integrator, DenseSamplesMatchDirectIntegration) {
     return CalcStateDerivative(*gravity, y, 0.0, Eigen::Vector3d::UnitZ(), 0.0);
   };
   std::vector<std::pair<double, SimState>> samples;
-  DenseSampler sampler{0, 250'000'000, [&](double t, const SimState& y) { samples.emplace_back(t, y); }};
+  DenseSampler sampler{0, 250'000'000,
+                       [&](double t, const SimState& y) { samples.emplace_back(t, y); }};
   DormandPrince45 rk;
   rk.Integrate(f, 0.0, y0, 2000.0, {}, &sampler);
   ASSERT_EQ(samples.size(), 9u);  // 0, 250, ..., 2000 s

@@ -32,7 +32,8 @@ fs::path Variant(const fs::path& dir, const std::string& from, const std::string
                  const std::string& from2 = "", const std::string& to2 = "") {
   std::string text = ReadTextFile(Scenario("nominal_lsam.yaml"));
   const std::string veh = (testing::SourceDir() / "data/vehicles/lsam.yaml").string();
-  text.replace(text.find("../vehicles/lsam.yaml"), std::string("../vehicles/lsam.yaml").size(), veh);
+  text.replace(text.find("../vehicles/lsam.yaml"), std::string("../vehicles/lsam.yaml").size(),
+               veh);
   if (!from.empty()) {
     const size_t pos = text.find(from);
     EXPECT_NE(pos, std::string::npos) << from;
@@ -50,10 +51,12 @@ fs::path Variant(const fs::path& dir, const std::string& from, const std::string
 
 TEST(RunCli, NominalLsamWritesEveryOutputAndLands) {
   const fs::path dir = testing::MakeTempDir("run");
-  const auto r = testing::RunCli("run " + Scenario("nominal_lsam.yaml") + " --out " + dir.string() + " --no-plots");
+  const auto r = testing::RunCli("run " + Scenario("nominal_lsam.yaml") + " --out " + dir.string() +
+                                 " --no-plots");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  for (const char* f : {"config.resolved.yaml", "trajectory.csv", "events.json", "summary.json", "run.log",
-                        "terrain_map.csv", "sensors/altimeter.csv", "sensors/velocimeter.csv"}) {
+  for (const char* f :
+       {"config.resolved.yaml", "trajectory.csv", "events.json", "summary.json", "run.log",
+        "terrain_map.csv", "sensors/altimeter.csv", "sensors/velocimeter.csv"}) {
     EXPECT_TRUE(fs::exists(dir / f)) << f;
   }
   const auto s = ReadJson(dir / "summary.json");
@@ -64,16 +67,18 @@ TEST(RunCli, NominalLsamWritesEveryOutputAndLands) {
   EXPECT_NEAR(s["landed_mass_kg"].get<double>(), 27155.0, 0.03 * 27155.0);
   std::vector<std::string> names;
   for (const auto& e : s["events"]) names.push_back(e["name"]);
-  EXPECT_EQ(names, (std::vector<std::string>{"deorbit", "pdi", "approach", "vertical_descent", "touchdown"}));
+  EXPECT_EQ(names, (std::vector<std::string>{"deorbit", "pdi", "approach", "vertical_descent",
+                                             "touchdown"}));
   EXPECT_NEAR(s["events"][1]["altitude_m"].get<double>(), 19300.0, 300.0);
   EXPECT_NEAR(s["events"][2]["height_m"].get<double>(), 1200.0, 50.0);
   EXPECT_NEAR(s["events"][3]["height_m"].get<double>(), 97.0, 3.0);
   EXPECT_GT(s["phases"]["braking"]["delta_v_mps"].get<double>(), 1500.0);
   EXPECT_GT(s["sensors"]["altimeter"]["samples"].get<int>(), 1000);
   const std::string traj = ReadTextFile(dir / "trajectory.csv");
-  EXPECT_EQ(traj.substr(0, traj.find('\n')),
-            "t_s,phase,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,east_m,north_m,up_m,lat_deg,lon_deg,altitude_m,"
-            "height_m,speed_mps,mass_kg,thrust_n,throttle");
+  EXPECT_EQ(
+      traj.substr(0, traj.find('\n')),
+      "t_s,phase,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,east_m,north_m,up_m,lat_deg,lon_deg,altitude_m,"
+      "height_m,speed_mps,mass_kg,thrust_n,throttle");
   EXPECT_NE(ReadTextFile(dir / "run.log").find("targeter iter"), std::string::npos);
   const auto ev = ReadJson(dir / "events.json");
   ASSERT_TRUE(ev.is_array());
@@ -82,7 +87,8 @@ TEST(RunCli, NominalLsamWritesEveryOutputAndLands) {
 
 TEST(RunCli, EmbeddedNominalRunsIntoRunNominalWithPlots) {
   const fs::path dir = testing::MakeTempDir("embedded");
-  const auto r = testing::RunCli("--help >/dev/null; cd '" + dir.string() + "' && '" TRNSIM_CLI_PATH "' run");
+  const auto r =
+      testing::RunCli("--help >/dev/null; cd '" + dir.string() + "' && '" TRNSIM_CLI_PATH "' run");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(ReadJson(dir / "run-nominal/summary.json")["outcome"], "landed");
   EXPECT_TRUE(fs::exists(dir / "run-nominal/plots/altitude.png")) << r.output;
@@ -91,8 +97,11 @@ TEST(RunCli, EmbeddedNominalRunsIntoRunNominalWithPlots) {
 
 TEST(RunCli, OptimizerModeSavesPropellantAgainstTheNominal) {
   const fs::path dir = testing::MakeTempDir("opt");
-  const fs::path sc = Variant(dir, "peak_throttle: 0.99", "peak_throttle: 0.99\n  optimize_propellant: true\n  optimize_iterations: 6");
-  const auto r = testing::RunCli("run " + sc.string() + " --no-plots --out " + (dir / "out").string());
+  const fs::path sc =
+      Variant(dir, "peak_throttle: 0.99",
+              "peak_throttle: 0.99\n  optimize_propellant: true\n  optimize_iterations: 6");
+  const auto r =
+      testing::RunCli("run " + sc.string() + " --no-plots --out " + (dir / "out").string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto s = ReadJson(dir / "out/summary.json");
   EXPECT_EQ(s["outcome"], "landed");
@@ -127,25 +136,29 @@ TEST(RunCli, BadInputIsOneClearErrorWithExitCode2) {
   };
   const std::vector<Case> cases{
       {"site: {lat_deg: 0.0, lon_deg: 23.5}\n", "", "'site': missing required key"},
-      {"pdi: {altitude_m: 19300}", "pdi: {altitude_m: 19300, colour: red}", "pdi.colour': unknown key"},
+      {"pdi: {altitude_m: 19300}", "pdi: {altitude_m: 19300, colour: red}",
+       "pdi.colour': unknown key"},
       {"perfect_nav: true", "perfect_nav: true\nsurprise: 1", "surprise': unknown key"},
   };
   for (const auto& c : cases) {
     const fs::path sc = Variant(dir, c.from, c.to);
-    const auto r = testing::RunCli("run " + sc.string() + " --out " + (dir / "out").string() + " --no-plots");
+    const auto r =
+        testing::RunCli("run " + sc.string() + " --out " + (dir / "out").string() + " --no-plots");
     EXPECT_EQ(r.exit_code, 2) << r.output;
     EXPECT_NE(r.output.find(c.expect), std::string::npos) << r.output;
   }
   // Impossible vehicles.
   const fs::path veh = dir / "weak.yaml";
-  WriteFileAtomically(veh, "name: weak\nmass_kg: 42284\npropellant_kg: 17399\n"
-                           "main_engine: {count: 4, thrust_n: 5000, isp_s: 440}\n");
+  WriteFileAtomically(veh,
+                      "name: weak\nmass_kg: 42284\npropellant_kg: 17399\n"
+                      "main_engine: {count: 4, thrust_n: 5000, isp_s: 440}\n");
   auto sc = Variant(dir, "vehicle: ", "vehicle: " + veh.string() + "\n#");
   auto r = testing::RunCli("run " + sc.string() + " --no-plots --out " + (dir / "out").string());
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("thrust-to-weight too low"), std::string::npos) << r.output;
-  WriteFileAtomically(veh, "name: neg\nmass_kg: -1\npropellant_kg: 0\n"
-                           "main_engine: {count: 4, thrust_n: 5000, isp_s: 440}\n");
+  WriteFileAtomically(veh,
+                      "name: neg\nmass_kg: -1\npropellant_kg: 0\n"
+                      "main_engine: {count: 4, thrust_n: 5000, isp_s: 440}\n");
   r = testing::RunCli("run " + sc.string() + " --no-plots --out " + (dir / "out").string());
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("mass_kg"), std::string::npos) << r.output;
@@ -161,16 +174,19 @@ TEST(RunCli, BadInputIsOneClearErrorWithExitCode2) {
 TEST(RunCli, SiteOutsideTheDemIsAClearError) {
   // A small regional DEM around (10 N, 10 E) that does not cover the site.
   const fs::path dir = testing::MakeTempDir("dem");
-  const GeoRaster raster(MakeLocalGrid(10.0 * kDegToRad, 10.0 * kDegToRad, 4000.0, 4000.0, 100.0), 5.0f);
+  const GeoRaster raster(MakeLocalGrid(10.0 * kDegToRad, 10.0 * kDegToRad, 4000.0, 4000.0, 100.0),
+                         5.0f);
   WriteDem(raster, dir / "regional.tif");
-  const fs::path sc = Variant(dir, "  base: ellipsoid\n  layers:", "  base: " + (dir / "regional.tif").string() +
-                                                                  "\n  layers:");
-  const auto r = testing::RunCli("run " + sc.string() + " --no-plots --out " + (dir / "out").string());
+  const fs::path sc = Variant(dir, "  base: ellipsoid\n  layers:",
+                              "  base: " + (dir / "regional.tif").string() + "\n  layers:");
+  const auto r =
+      testing::RunCli("run " + sc.string() + " --no-plots --out " + (dir / "out").string());
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("regional.tif"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("site"), std::string::npos) << r.output;
   size_t error_lines = 0;  // one error line (the rest is the log)
-  for (size_t p = r.output.find("trnsim: "); p != std::string::npos; p = r.output.find("trnsim: ", p + 1)) {
+  for (size_t p = r.output.find("trnsim: "); p != std::string::npos;
+       p = r.output.find("trnsim: ", p + 1)) {
     ++error_lines;
   }
   EXPECT_EQ(error_lines, 1u) << r.output;
@@ -179,10 +195,12 @@ TEST(RunCli, SiteOutsideTheDemIsAClearError) {
 TEST(RunCli, RunningOutOfPropellantIsReportedNotSilent) {
   const fs::path dir = testing::MakeTempDir("prop");
   const fs::path veh = dir / "short.yaml";
-  WriteFileAtomically(veh, "name: short\nmass_kg: 42284\npropellant_kg: 12000\n"
-                           "main_engine: {count: 4, thrust_n: 66700, isp_s: 440}\n");
+  WriteFileAtomically(veh,
+                      "name: short\nmass_kg: 42284\npropellant_kg: 12000\n"
+                      "main_engine: {count: 4, thrust_n: 66700, isp_s: 440}\n");
   const fs::path sc = Variant(dir, "vehicle: ", "vehicle: " + veh.string() + "\n#");
-  const auto r = testing::RunCli("run " + sc.string() + " --no-plots --out " + (dir / "out").string());
+  const auto r =
+      testing::RunCli("run " + sc.string() + " --no-plots --out " + (dir / "out").string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto s = ReadJson(dir / "out/summary.json");
   EXPECT_EQ(s["outcome"], "out_of_propellant");
@@ -195,10 +213,12 @@ TEST(RunCli, UnmeetableGatesFailTargetingWithExitCode2) {
   // Enough thrust to hover at touchdown (48 kN > 40 kN), far too little to
   // brake from orbital speed before the ground: no braking profile meets the gate.
   const fs::path veh = dir / "weak.yaml";
-  WriteFileAtomically(veh, "name: weak\nmass_kg: 42284\npropellant_kg: 17399\n"
-                           "main_engine: {count: 4, thrust_n: 12000, isp_s: 440}\n");
+  WriteFileAtomically(veh,
+                      "name: weak\nmass_kg: 42284\npropellant_kg: 17399\n"
+                      "main_engine: {count: 4, thrust_n: 12000, isp_s: 440}\n");
   const fs::path sc = Variant(dir, "vehicle: ", "vehicle: " + veh.string() + "\n#");
-  const auto r = testing::RunCli("run " + sc.string() + " --no-plots --out " + (dir / "out").string());
+  const auto r =
+      testing::RunCli("run " + sc.string() + " --no-plots --out " + (dir / "out").string());
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("gates cannot be met"), std::string::npos) << r.output;
   EXPECT_EQ(ReadJson(dir / "out/summary.json")["outcome"], "targeting_failed");
@@ -208,7 +228,8 @@ TEST(RunCli, LolaScenarioLandsWithRealGravityAndTerrain) {
   TRNSIM_REQUIRE_SHARED_DATA("LDEM_4.LBL");
   TRNSIM_REQUIRE_SHARED_DATA("LP165P.cof");
   const fs::path dir = testing::MakeTempDir("lola");
-  const auto r = testing::RunCli("run " + Scenario("nominal_lsam_lola.yaml") + " --out " + dir.string() + " --no-plots");
+  const auto r = testing::RunCli("run " + Scenario("nominal_lsam_lola.yaml") + " --out " +
+                                 dir.string() + " --no-plots");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto s = ReadJson(dir / "summary.json");
   EXPECT_EQ(s["outcome"], "landed") << s["reason"];

@@ -22,7 +22,8 @@ std::string ErrorOf(const std::string& text) {
 }
 
 constexpr const char* kGood =
-    "name: v\nmass_kg: 1000\npropellant_kg: 400\nmain_engine: {count: 2, thrust_n: 1000, isp_s: 300}\n";
+    "name: v\nmass_kg: 1000\npropellant_kg: 400\nmain_engine: {count: 2, thrust_n: 1000, isp_s: "
+    "300}\n";
 
 TEST(Vehicle, ShippedVehiclesHaveTheReferenceNumbers) {
   const VehicleConfig lsam = LoadVehicleFile(testing::SourceDir() / "data/vehicles/lsam.yaml");
@@ -43,22 +44,27 @@ TEST(Vehicle, ShippedVehiclesHaveTheReferenceNumbers) {
 
 TEST(Vehicle, RejectsImpossibleVehicles) {
   EXPECT_EQ(FromText(kGood).dry_mass_kg(), 600.0);
-  EXPECT_NE(ErrorOf("name: v\nmass_kg: -5\npropellant_kg: 1\nmain_engine: {count: 1, thrust_n: 1, isp_s: 1}\n")
+  EXPECT_NE(ErrorOf("name: v\nmass_kg: -5\npropellant_kg: 1\nmain_engine: {count: 1, thrust_n: 1, "
+                    "isp_s: 1}\n")
                 .find("mass_kg"),
             std::string::npos);
-  EXPECT_NE(ErrorOf("name: v\nmass_kg: 100\npropellant_kg: 150\nmain_engine: {count: 1, thrust_n: 1e6, isp_s: 300}\n")
+  EXPECT_NE(ErrorOf("name: v\nmass_kg: 100\npropellant_kg: 150\nmain_engine: {count: 1, thrust_n: "
+                    "1e6, isp_s: 300}\n")
                 .find("propellant_kg"),
             std::string::npos);
   // 600 kg dry weighs 972 N on the Moon; 2 x 400 N cannot land it.
-  const std::string low =
-      ErrorOf("name: v\nmass_kg: 1000\npropellant_kg: 400\nmain_engine: {count: 2, thrust_n: 400, isp_s: 300}\n");
+  const std::string low = ErrorOf(
+      "name: v\nmass_kg: 1000\npropellant_kg: 400\nmain_engine: {count: 2, thrust_n: 400, isp_s: "
+      "300}\n");
   EXPECT_NE(low.find("thrust-to-weight too low"), std::string::npos) << low;
-  EXPECT_NE(ErrorOf("name: v\nmass_kg: 1000\npropellant_kg: 400\n").find("main_engine"), std::string::npos);
-  EXPECT_NE(ErrorOf(std::string(kGood) + "colour: red\n").find("unknown key"), std::string::npos);
-  EXPECT_NE(ErrorOf("name: v\nmass_kg: 1000\npropellant_kg: 400\nmain_engine: {count: 2, thrust_n: 1000, "
-                    "isp_s: 300, throttle_min: 0.5, throttle_max: 0.4}\n")
-                .find("throttle_min"),
+  EXPECT_NE(ErrorOf("name: v\nmass_kg: 1000\npropellant_kg: 400\n").find("main_engine"),
             std::string::npos);
+  EXPECT_NE(ErrorOf(std::string(kGood) + "colour: red\n").find("unknown key"), std::string::npos);
+  EXPECT_NE(
+      ErrorOf("name: v\nmass_kg: 1000\npropellant_kg: 400\nmain_engine: {count: 2, thrust_n: 1000, "
+              "isp_s: 300, throttle_min: 0.5, throttle_max: 0.4}\n")
+          .find("throttle_min"),
+      std::string::npos);
 }
 
 }  // namespace
