@@ -23,10 +23,10 @@
 #include "core/errors.h"
 #include "core/frames.h"
 #include "core/log.h"
+#include "core/output.h"
 #include "core/rng.h"
 #include "env/dem.h"
 #include "env/sun.h"
-#include "core/output.h"
 #include "env/terrain_stack.h"
 #include "sensors/camera.h"
 #include "sim/run.h"
@@ -106,9 +106,10 @@ void RenderSingle(const RenderArgs& a) {
   const Eigen::Vector3d to_sun_M =
       CalcSunDirectionFromAzEl(L, a.sun_az_deg * kDegToRad, a.sun_el_deg * kDegToRad);
 
-  spdlog::info("render: {} ({:.3g} m posts), site ({:.5f}, {:.5f}) deg, camera {:.1f} m above "
-               "the terrain",
-               dem->description(), dem->resolution_m(), lat * kRadToDeg, lon * kRadToDeg, h);
+  spdlog::info(
+      "render: {} ({:.3g} m posts), site ({:.5f}, {:.5f}) deg, camera {:.1f} m above "
+      "the terrain",
+      dem->description(), dem->resolution_m(), lat * kRadToDeg, lon * kRadToDeg, h);
   std::unique_ptr<SceneRenderer> renderer;
   std::unique_ptr<RayCaster> caster;
   if (cfg.backend == CameraBackend::kRayCast) {
@@ -234,11 +235,13 @@ void AddRenderCommand(CLI::App& app) {
   auto args = std::make_shared<RenderArgs>();
   CLI::App* cmd = app.add_subcommand(
       "render", "Render camera frames (headless EGL) of a DEM from a pose, or along a scenario");
-  cmd->add_option("--dem", args->dem, "DEM (GeoTIFF, PDS, ISIS3) to render")->check(CLI::ExistingFile);
+  cmd->add_option("--dem", args->dem, "DEM (GeoTIFF, PDS, ISIS3) to render")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--site", args->site, "Landing-frame origin LAT,LON [deg] (default: DEM centre)");
-  cmd->add_option("--pose", args->pose,
-                  "Camera pose X_LC \"x y z roll pitch yaw\" (m ENU, deg; zeros look straight down, "
-                  "image x East)");
+  cmd->add_option(
+      "--pose", args->pose,
+      "Camera pose X_LC \"x y z roll pitch yaw\" (m ENU, deg; zeros look straight down, "
+      "image x East)");
   cmd->add_option("--camera", args->camera, "Camera YAML")->capture_default_str();
   cmd->add_option("--sun-az", args->sun_az_deg, "Sun azimuth [deg from North toward East]")
       ->capture_default_str();
@@ -255,7 +258,8 @@ void AddRenderCommand(CLI::App& app) {
       RenderAlongScenario(args->scenario, args->times, args->camera, args->out, args->seed);
       return;
     }
-    if (args->dem.empty()) throw UsageError("give --dem DEM (single frame) or --scenario S --times");
+    if (args->dem.empty())
+      throw UsageError("give --dem DEM (single frame) or --scenario S --times");
     RenderSingle(*args);
   });
 }

@@ -15,8 +15,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <vector>
 #include <memory>
+#include <vector>
 
 #include "core/frames.h"
 #include "render/embree_scene.h"
@@ -98,8 +98,8 @@ void BM_GlFrameWithShadows(benchmark::State& state) {
     lit = img.CountLit();
     benchmark::DoNotOptimize(img.radiance.data());
   }
-  state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()),
-                                             benchmark::Counter::kIsRate);
+  state.counters["fps"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["triangles"] = static_cast<double>(s.gl->last_stats().triangles);
   state.counters["shadow_triangles"] = static_cast<double>(s.gl->last_stats().shadow_triangles);
   state.counters["lit_fraction"] = static_cast<double>(lit) / (view.width * view.height);
@@ -111,8 +111,8 @@ void BM_BareEglDraw(benchmark::State& state) {
   const bool shadow_pass = state.range(1) != 0;
   const Eigen::Vector3d sun = Light().to_sun_M;
   for (auto _ : state) benchmark::DoNotOptimize(s.gl->DrawBare(view, sun, shadow_pass));
-  state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()),
-                                             benchmark::Counter::kIsRate);
+  state.counters["fps"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 
 void BM_RayCastReference(benchmark::State& state) {
@@ -127,8 +127,8 @@ void BM_RayCastReference(benchmark::State& state) {
     img = ref.Render(view, light);
     benchmark::DoNotOptimize(img.radiance.data());
   }
-  state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()),
-                                             benchmark::Counter::kIsRate);
+  state.counters["fps"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   // Agreement of the EGL frame with this reference (same pose and lighting).
   const RenderedImage gl = s.gl->Render(view, light);
   double worst_depth = 0.0, sum2 = 0.0;
@@ -136,8 +136,8 @@ void BM_RayCastReference(benchmark::State& state) {
   std::vector<double> abs_err;
   for (size_t i = 0; i < img.depth_m.size(); ++i) {
     if (!std::isfinite(img.depth_m[i]) || !std::isfinite(gl.depth_m[i])) continue;
-    worst_depth = std::max(worst_depth, std::abs(double{gl.depth_m[i]} - img.depth_m[i]) /
-                                            img.depth_m[i]);
+    worst_depth =
+        std::max(worst_depth, std::abs(double{gl.depth_m[i]} - img.depth_m[i]) / img.depth_m[i]);
     if (img.visibility[i] > 0.5f && gl.visibility[i] > 0.5f) {
       const double e = (gl.radiance[i] - img.radiance[i]) / img.radiance[i];
       sum2 += e * e;

@@ -131,8 +131,8 @@ class EglContext {
         tried.push_back(
             "EGL device platform: client lacks EGL_EXT_device_enumeration/EGL_EXT_platform_device");
       } else {
-        auto query_devices = reinterpret_cast<PFNEGLQUERYDEVICESEXTPROC>(
-            eglGetProcAddress("eglQueryDevicesEXT"));
+        auto query_devices =
+            reinterpret_cast<PFNEGLQUERYDEVICESEXTPROC>(eglGetProcAddress("eglQueryDevicesEXT"));
         auto query_device_string = reinterpret_cast<PFNEGLQUERYDEVICESTRINGEXTPROC>(
             eglGetProcAddress("eglQueryDeviceStringEXT"));
         EGLint n = 0;
@@ -173,8 +173,9 @@ class EglContext {
     for (size_t i = 0; i < software.size(); ++i) {
       if (try_device(software[i], static_cast<int>(i), "software")) return;
     }
-    std::string msg = fmt::format(
-        "no headless OpenGL 4.5 core context (EGL platform '{}'); tried: ", EglPlatformToString(platform));
+    std::string msg =
+        fmt::format("no headless OpenGL 4.5 core context (EGL platform '{}'); tried: ",
+                    EglPlatformToString(platform));
     for (size_t i = 0; i < tried.size(); ++i) msg += (i ? "; " : "") + tried[i];
     throw std::runtime_error(msg);
   }
@@ -240,8 +241,8 @@ class EglContext {
     context_ = ctx;
     const char* renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
     const char* version = reinterpret_cast<const char*>(glGetString(GL_VERSION));
-    description_ = fmt::format("{}: {}, OpenGL {}", name, renderer ? renderer : "?",
-                               version ? version : "?");
+    description_ =
+        fmt::format("{}: {}, OpenGL {}", name, renderer ? renderer : "?", version ? version : "?");
     return true;
   }
 
@@ -256,7 +257,8 @@ class EglContext {
 
 void CheckGl(const char* what) {
   const GLenum e = glGetError();
-  if (e != GL_NO_ERROR) throw std::runtime_error(fmt::format("OpenGL error 0x{:04x} in {}", e, what));
+  if (e != GL_NO_ERROR)
+    throw std::runtime_error(fmt::format("OpenGL error 0x{:04x} in {}", e, what));
 }
 
 GLuint CompileShader(GLenum type, const std::string& source, const char* name) {
@@ -450,8 +452,11 @@ Eigen::Matrix3f ToFloat(const Eigen::Matrix3d& m) { return m.cast<float>(); }
 class EglGlRenderer final : public GlRenderer {
  public:
   EglGlRenderer(const TerrainMesh& mesh, const AlbedoMap* albedo, const GlRendererConfig& config)
-      : frame_(mesh.frame()), config_(config), num_levels_(mesh.num_levels()),
-        finest_spacing_m_(mesh.finest_spacing_m()), mesh_box_L_(mesh.box_L()) {
+      : frame_(mesh.frame()),
+        config_(config),
+        num_levels_(mesh.num_levels()),
+        finest_spacing_m_(mesh.finest_spacing_m()),
+        mesh_box_L_(mesh.box_L()) {
     config_.Validate();
     if (albedo != nullptr && !albedo->empty()) {
       albedo->Validate();
@@ -493,9 +498,9 @@ class EglGlRenderer final : public GlRenderer {
     }
     shadow_program_ = LinkProgram(kShadowVs, kShadowFs, "shadow pass");
     bare_program_ = LinkProgram(kBareVs, kBareFs, "bare draw");
-    probe_program_ = LinkProgram(kProbeVs,
-                                 std::string("#version 450 core\n") + PhotometryGlsl() + kProbeFsBody,
-                                 "photometry probe");
+    probe_program_ =
+        LinkProgram(kProbeVs, std::string("#version 450 core\n") + PhotometryGlsl() + kProbeFsBody,
+                    "photometry probe");
 
     Upload(mesh, albedo);
     CreateShadowTarget();
@@ -553,8 +558,7 @@ class EglGlRenderer final : public GlRenderer {
                 static_cast<float>(ph.hapke.opposition_amplitude),
                 static_cast<float>(ph.hapke.opposition_width),
                 static_cast<float>(ph.hapke.asymmetry));
-    glUniform1f(Loc(program, "u_inv_rstd"),
-                static_cast<float>(1.0 / CalcStandardReflectance(ph)));
+    glUniform1f(Loc(program, "u_inv_rstd"), static_cast<float>(1.0 / CalcStandardReflectance(ph)));
     glUniform1f(Loc(program, "u_ambient"), static_cast<float>(ph.ambient));
     glUniform1f(Loc(program, "u_albedo_const"), static_cast<float>(ph.albedo));
     if (has_albedo_) {
@@ -583,10 +587,9 @@ class EglGlRenderer final : public GlRenderer {
       const TileInfo& t = tiles_[d.tile];
       SetTileOffsets(loc_rel_L, loc_rel_S, t, f);
       if (has_albedo_) {
-        const Eigen::Vector2d uv0((((t.p_LO_L.x() - albedo_.east0_m) / albedo_.spacing_m) + 0.5) /
-                                      albedo_.cols,
-                                  (((t.p_LO_L.y() - albedo_.north0_m) / albedo_.spacing_m) + 0.5) /
-                                      albedo_.rows);
+        const Eigen::Vector2d uv0(
+            (((t.p_LO_L.x() - albedo_.east0_m) / albedo_.spacing_m) + 0.5) / albedo_.cols,
+            (((t.p_LO_L.y() - albedo_.north0_m) / albedo_.spacing_m) + 0.5) / albedo_.rows);
         glUniform2f(loc_uv0, static_cast<float>(uv0.x()), static_cast<float>(uv0.y()));
       }
       DrawTileLevel(t, d.level);
@@ -765,7 +768,8 @@ class EglGlRenderer final : public GlRenderer {
     std::vector<uint32_t> all;
     index_ranges_.clear();
     for (int k = 0; k < num_levels_; ++k) {
-      const std::vector<uint32_t> idx = TerrainMesh::MakeLevelIndices(mesh.config().tile_quads >> k);
+      const std::vector<uint32_t> idx =
+          TerrainMesh::MakeLevelIndices(mesh.config().tile_quads >> k);
       index_ranges_.push_back({all.size() * sizeof(uint32_t), static_cast<GLsizei>(idx.size())});
       all.insert(all.end(), idx.begin(), idx.end());
     }
@@ -836,8 +840,9 @@ class EglGlRenderer final : public GlRenderer {
       throw DataError("camera", fmt::format("image {}x{} exceeds the device's maximum {}", w, h,
                                             max_texture_size_));
     }
-    CheckBudget(static_bytes_ + static_cast<size_t>(w) * h * 20, "terrain mesh, shadow map and "
-                                                                 "frame targets");
+    CheckBudget(static_bytes_ + static_cast<size_t>(w) * h * 20,
+                "terrain mesh, shadow map and "
+                "frame targets");
     DeleteTarget();
     glGenFramebuffers(1, &fbo_);
     glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
@@ -910,8 +915,8 @@ class EglGlRenderer final : public GlRenderer {
     double z_min = std::numeric_limits<double>::infinity(), z_max = -z_min;
     for (int c = 0; c < 8; ++c) {
       const double zs =
-          (f.R_SL * (mesh_box_L_.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c)) -
-                     f.p_LS_L))
+          (f.R_SL *
+           (mesh_box_L_.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c)) - f.p_LS_L))
               .z();
       z_min = std::min(z_min, zs);
       z_max = std::max(z_max, zs);
@@ -937,9 +942,10 @@ class EglGlRenderer final : public GlRenderer {
       Eigen::AlignedBox2d tb;
       tb.setEmpty();
       for (int k = 0; k < 8; ++k) {
-        tb.extend((f.R_SL * (tiles_[i].box_L.corner(static_cast<Eigen::AlignedBox3d::CornerType>(k)) -
-                             f.p_LS_L))
-                      .head<2>());
+        tb.extend(
+            (f.R_SL *
+             (tiles_[i].box_L.corner(static_cast<Eigen::AlignedBox3d::CornerType>(k)) - f.p_LS_L))
+                .head<2>());
       }
       if (tb.intersects(map_box)) f.casters.push_back({static_cast<int>(i), level[i]});
     }

@@ -18,12 +18,11 @@
 // shared index buffer per level size); each Render() selects a level per tile
 // (TerrainMesh::SelectLevel), culls tiles outside the view frustum, draws a
 // sun shadow map (orthographic along the sun direction, fitted to the visible
-// tiles' footprint in the light's view, shadow_map_size^2 texels, hardware 2x2 PCF) and then the camera pass,
-// which writes I/F (photometry from PhotometryGlsl()), sun visibility and the
-// depth along the optical axis into an RGBA32F target that is read back.
-// Precision: tile origins relative to the camera (and to the light frame) are
-// formed in double on the CPU; the depth buffer is float with reversed Z and
-// an infinite far plane (glClipControl zero-to-one).
+// tiles' footprint in the light's view, shadow_map_size^2 texels, hardware 2x2 PCF) and then the
+// camera pass, which writes I/F (photometry from PhotometryGlsl()), sun visibility and the depth
+// along the optical axis into an RGBA32F target that is read back. Precision: tile origins relative
+// to the camera (and to the light frame) are formed in double on the CPU; the depth buffer is float
+// with reversed Z and an infinite far plane (glClipControl zero-to-one).
 //
 // The EGL and GL headers stay in gl_renderer.cpp; this header exposes only
 // Eigen, std and trnsim types.
@@ -66,11 +65,11 @@ struct GlRendererConfig {
 class GlRenderer : public SceneRenderer {
  public:
   struct FrameStats {
-    int tiles_drawn = 0;         ///< camera pass
-    int64_t triangles = 0;       ///< camera pass
-    int shadow_tiles_drawn = 0;  ///< shadow pass
+    int tiles_drawn = 0;           ///< camera pass
+    int64_t triangles = 0;         ///< camera pass
+    int shadow_tiles_drawn = 0;    ///< shadow pass
     int64_t shadow_triangles = 0;  ///< shadow pass
-    double shadow_texel_m = 0.0;  ///< shadow map texel size
+    double shadow_texel_m = 0.0;   ///< shadow map texel size
   };
   /// Statistics of the last Render() or DrawBare().
   virtual const FrameStats& last_stats() const = 0;

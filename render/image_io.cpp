@@ -33,7 +33,8 @@ std::filesystem::path Partial(const std::filesystem::path& path) {
   return path.string() + ".partial";
 }
 
-void Finish(DatasetPtr ds, const std::filesystem::path& partial, const std::filesystem::path& path) {
+void Finish(DatasetPtr ds, const std::filesystem::path& partial,
+            const std::filesystem::path& path) {
   if (!ds) throw DataError(path, "GDAL could not create the file");
   ds.reset();  // flush and close
   std::error_code ec;
@@ -63,7 +64,8 @@ void WriteGrayImage(const std::filesystem::path& path, const Image<uint16_t>& im
   if (image.pixels.size() != static_cast<size_t>(image.width) * image.height || image.width <= 0) {
     throw std::invalid_argument("WriteGrayImage: pixel count does not match the size");
   }
-  if (bits != 8 && bits != 12 && bits != 16) throw std::invalid_argument("bits must be 8, 12 or 16");
+  if (bits != 8 && bits != 12 && bits != 16)
+    throw std::invalid_argument("bits must be 8, 12 or 16");
   const std::filesystem::path partial = Partial(path);
   if (bits == 8) {
     if (path.extension() != ".png") throw std::invalid_argument("8-bit images are written as .png");

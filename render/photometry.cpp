@@ -162,7 +162,9 @@ double AlbedoMap::CalcAlbedo(double east_m, double north_m) const {
   const int i0 = std::min(static_cast<int>(x), cols - 2);
   const int j0 = std::min(static_cast<int>(y), rows - 2);
   const double fx = x - i0, fy = y - j0;
-  auto at = [&](int i, int j) { return static_cast<double>(values[static_cast<size_t>(j) * cols + i]); };
+  auto at = [&](int i, int j) {
+    return static_cast<double>(values[static_cast<size_t>(j) * cols + i]);
+  };
   return (1 - fy) * ((1 - fx) * at(i0, j0) + fx * at(i0 + 1, j0)) +
          fy * ((1 - fx) * at(i0, j0 + 1) + fx * at(i0 + 1, j0 + 1));
 }

@@ -67,8 +67,9 @@ RenderedImage RayCastRenderer::Render(const RenderView& view, const RenderLighti
       }
     }
   };
-  int threads = config_.threads > 0 ? config_.threads
-                                    : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  int threads = config_.threads > 0
+                    ? config_.threads
+                    : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   threads = std::min(threads, view.height);
   if (threads <= 1) {
     render_rows(0, view.height);

@@ -128,8 +128,7 @@ std::vector<uint32_t> TerrainMesh::MakeLevelIndices(int quads) {
   auto grid = [n](uint32_t i, uint32_t j) { return j * n + i; };
   for (uint32_t j = 0; j + 1 < n; ++j) {
     for (uint32_t i = 0; i + 1 < n; ++i) {
-      const uint32_t a = grid(i, j), b = grid(i + 1, j), c = grid(i + 1, j + 1),
-                     d = grid(i, j + 1);
+      const uint32_t a = grid(i, j), b = grid(i + 1, j), c = grid(i + 1, j + 1), d = grid(i, j + 1);
       idx.insert(idx.end(), {a, b, c, a, c, d});
     }
   }
@@ -160,19 +159,21 @@ std::vector<uint32_t> TerrainMesh::MakeLevelIndices(int quads) {
 TerrainMesh TerrainMesh::Build(const TerrainSource& terrain, const LandingFrame& L,
                                const TerrainMeshConfig& config) {
   config.Validate();
-  const double s0 = config.finest_spacing_m > 0.0 ? config.finest_spacing_m : terrain.resolution_m();
+  const double s0 =
+      config.finest_spacing_m > 0.0 ? config.finest_spacing_m : terrain.resolution_m();
   if (!(s0 > 0.0) || !std::isfinite(s0)) {
     throw DataError(terrain.description(), "terrain reports no usable resolution_m()");
   }
   const size_t bytes = CalcGpuBytes(config, s0);
   const double mib = static_cast<double>(bytes) / (1024.0 * 1024.0);
   if (mib > config.gpu_memory_budget_mb) {
-    throw DataError(terrain.description(),
-                    fmt::format("terrain mesh of {:.0f} m half-width at {:.3g} m posts needs {:.0f} "
-                                "MiB, more than the GPU memory budget of {:.0f} MiB; coarsen "
-                                "finest_spacing_m, set detail_radius_m, shrink half_width_m or "
-                                "raise gpu_memory_budget_mb",
-                                config.half_width_m, s0, mib, config.gpu_memory_budget_mb));
+    throw DataError(
+        terrain.description(),
+        fmt::format("terrain mesh of {:.0f} m half-width at {:.3g} m posts needs {:.0f} "
+                    "MiB, more than the GPU memory budget of {:.0f} MiB; coarsen "
+                    "finest_spacing_m, set detail_radius_m, shrink half_width_m or "
+                    "raise gpu_memory_budget_mb",
+                    config.half_width_m, s0, mib, config.gpu_memory_budget_mb));
   }
 
   TerrainMesh mesh(L);

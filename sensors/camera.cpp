@@ -301,8 +301,11 @@ void GaussianBlur(std::vector<float>* img, int w, int h, double sigma) {
 
 Camera::Camera(CameraConfig config, std::unique_ptr<SceneRenderer> renderer,
                const TerrainSource& terrain, const LandingFrame& L)
-    : config_(std::move(config)), intrinsics_(CalcIntrinsics(config_)),
-      renderer_(std::move(renderer)), terrain_(terrain), frame_(L) {
+    : config_(std::move(config)),
+      intrinsics_(CalcIntrinsics(config_)),
+      renderer_(std::move(renderer)),
+      terrain_(terrain),
+      frame_(L) {
   if (!renderer_) throw std::invalid_argument("Camera needs a renderer");
 }
 
@@ -318,8 +321,7 @@ CameraFrame Camera::CalcFrame(const Pose& X_MC, const Eigen::Vector3d& to_sun_M,
   f.renderer = renderer_->description();
   const size_t n = static_cast<size_t>(K.width) * K.height;
   f.dn = {K.width, K.height, std::vector<uint16_t>(n, 0)};
-  f.depth_m = {K.width, K.height,
-               std::vector<float>(n, std::numeric_limits<float>::quiet_NaN())};
+  f.depth_m = {K.width, K.height, std::vector<float>(n, std::numeric_limits<float>::quiet_NaN())};
   const Eigen::Vector3d p_MC_M = X_MC.translation();
   const Geodetic g = frame_.ellipsoid().CalcGeodetic(p_MC_M);
   const Eigen::Vector3d up_M = frame_.ellipsoid().CalcNormal(g.lat_rad, g.lon_rad);

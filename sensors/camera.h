@@ -162,15 +162,14 @@ struct CameraFrame {
 /// over `caster` (required then; must outlive the renderer).
 std::unique_ptr<SceneRenderer> MakeCameraRenderer(const CameraConfig& config,
                                                   const TerrainSource& terrain,
-                                                  const LandingFrame& L,
-                                                  const AlbedoMap* albedo,
+                                                  const LandingFrame& L, const AlbedoMap* albedo,
                                                   const RayCaster* caster);
 
 class Camera {
  public:
   /// `terrain` must outlive the camera (used for the below-terrain check).
-  Camera(CameraConfig config, std::unique_ptr<SceneRenderer> renderer,
-         const TerrainSource& terrain, const LandingFrame& L);
+  Camera(CameraConfig config, std::unique_ptr<SceneRenderer> renderer, const TerrainSource& terrain,
+         const LandingFrame& L);
 
   /// Renders and exposes one frame at pose X_MC; `rng` supplies the noise
   /// (ignored when config.noise is false).

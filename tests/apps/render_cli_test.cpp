@@ -30,8 +30,10 @@ std::filesystem::path WriteTestDem(const std::filesystem::path& dir) {
 }
 
 void WriteCamera(const std::filesystem::path& path, const std::string& extra = "") {
-  WriteFileAtomically(path, "width: 96\nheight: 80\nfov_deg: 50\nbits: 12\n"
-                            "mesh: {half_width_m: 250, tile_quads: 32}\n" + extra);
+  WriteFileAtomically(path,
+                      "width: 96\nheight: 80\nfov_deg: 50\nbits: 12\n"
+                      "mesh: {half_width_m: 250, tile_quads: 32}\n" +
+                          extra);
 }
 
 TEST(RenderCli, WritesImageDepthAndSidecar) {
@@ -39,9 +41,9 @@ TEST(RenderCli, WritesImageDepthAndSidecar) {
   const auto dem = WriteTestDem(dir);
   WriteCamera(dir / "cam.yaml");
   const auto out = dir / "frame";
-  const testing::CliResult r =
-      testing::RunCli("render --dem " + dem.string() + " --pose \"0 0 200 0 0 0\" --camera " +
-                      (dir / "cam.yaml").string() + " --sun-az 270 --sun-el 8 --out " + out.string());
+  const testing::CliResult r = testing::RunCli(
+      "render --dem " + dem.string() + " --pose \"0 0 200 0 0 0\" --camera " +
+      (dir / "cam.yaml").string() + " --sun-az 270 --sun-el 8 --out " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const Image<uint16_t> img = ReadGrayImage(out / "image.tif");
   EXPECT_EQ(img.width, 96);

@@ -17,7 +17,10 @@ class LocalFunctionTerrain : public TerrainSource {
  public:
   LocalFunctionTerrain(const LandingFrame& L, std::function<double(double, double)> f,
                        double half_width_m, double resolution_m, std::string name)
-      : L_(L), f_(std::move(f)), half_width_m_(half_width_m), resolution_m_(resolution_m),
+      : L_(L),
+        f_(std::move(f)),
+        half_width_m_(half_width_m),
+        resolution_m_(resolution_m),
         name_(std::move(name)) {}
 
   double CalcHeight(double lat, double lon) const override {

@@ -22,7 +22,7 @@ namespace {
 
 using testing::LocalFunctionTerrain;
 
-constexpr double kDepthRelTol = 0.005;    // issue: 0.5 % at every valid pixel
+constexpr double kDepthRelTol = 0.005;     // issue: 0.5 % at every valid pixel
 constexpr double kIntensityRmsTol = 0.02;  // issue: 2 % RMS on lit pixels
 constexpr double kShadowEdgeTolPx = 1.0;   // issue: 1 pixel
 
@@ -146,8 +146,9 @@ TEST(GlRenderer, CraterShadowEdgeMatchesAnalyticWithinOnePixel) {
   // point is lit iff (x + R^2 tan(el)/d)^2 + y^2 >= R^2 (the shadow boundary is
   // the rim circle shifted by R^2 tan(el)/d down-sun).
   constexpr double R = 100.0, d = 20.0, el_deg = 10.0;
-  LocalFunctionTerrain crater(Site(), [](double x, double y) { return testing::ParaboloidCrater(x, y, R, d); },
-                              300.0, 0.5, "paraboloid crater");
+  LocalFunctionTerrain crater(
+      Site(), [](double x, double y) { return testing::ParaboloidCrater(x, y, R, d); }, 300.0, 0.5,
+      "paraboloid crater");
   TerrainMeshConfig mc;
   mc.half_width_m = 160.0;
   mc.finest_spacing_m = 1.0;
@@ -203,8 +204,10 @@ TEST(GlRenderer, PhotometryGpuMatchesCpu) {
     for (double e_deg = 0; e_deg <= 88; e_deg += 8) {
       for (double t : {0.0, 0.5, 1.0}) {
         // A phase angle between |i - e| and i + e.
-        const double g = std::abs(i_deg - e_deg) + t * (std::min(i_deg + e_deg, 180.0) - std::abs(i_deg - e_deg));
-        in.emplace_back(std::cos(i_deg * kDegToRad), std::cos(e_deg * kDegToRad), std::cos(g * kDegToRad));
+        const double g = std::abs(i_deg - e_deg) +
+                         t * (std::min(i_deg + e_deg, 180.0) - std::abs(i_deg - e_deg));
+        in.emplace_back(std::cos(i_deg * kDegToRad), std::cos(e_deg * kDegToRad),
+                        std::cos(g * kDegToRad));
       }
     }
   }
@@ -253,7 +256,9 @@ TEST(GlRenderer, NoCracksBetweenLevelsOfDetail) {
   int cracks = 0, valid = 0;
   for (int v = 1; v + 1 < img.height; ++v) {
     for (int u = 0; u < img.width; ++u) {
-      auto ok = [&](int vv) { return std::isfinite(img.depth_m[static_cast<size_t>(vv) * img.width + u]); };
+      auto ok = [&](int vv) {
+        return std::isfinite(img.depth_m[static_cast<size_t>(vv) * img.width + u]);
+      };
       valid += ok(v);
       if (!ok(v) && ok(v - 1) && ok(v + 1)) ++cracks;
     }

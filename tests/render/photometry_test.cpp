@@ -43,8 +43,8 @@ TEST(Photometry, LunarLambertClosedForm) {
               kTight);
   // i = 60, e = 0, g = 60: R / R_std from the closed form.
   const double mu0b = 0.5, Lb = CalcMcEwenL(60.0);
-  const double expected = mu0b * ((1 - Lb) + 2 * Lb / (mu0b + 1.0)) /
-                          (mu0 * ((1 - L) + 2 * L / (mu0 + 1.0)));
+  const double expected =
+      mu0b * ((1 - Lb) + 2 * Lb / (mu0b + 1.0)) / (mu0 * ((1 - L) + 2 * L / (mu0 + 1.0)));
   EXPECT_NEAR(CalcNormalizedReflectance(c, mu0b, 1.0, 60 * kDegToRad), expected, kTight);
   // Self-shadowed facets are dark.
   EXPECT_EQ(CalcReflectance(c, -0.1, 0.5, 1.0), 0.0);

@@ -60,13 +60,14 @@ class RampRenderer final : public SceneRenderer {
 };
 
 const testing::LocalFunctionTerrain& Plane() {
-  static const testing::LocalFunctionTerrain t(Site(), [](double, double) { return 0.0; }, 1000.0,
-                                               1.0, "plane");
+  static const testing::LocalFunctionTerrain t(
+      Site(), [](double, double) { return 0.0; }, 1000.0, 1.0, "plane");
   return t;
 }
 
 TEST(CameraConfig, LoadsTheShippedNavCamera) {
-  const CameraConfig c = LoadCameraConfigFile(testing::SourceDir() / "data/sensors/nav_camera.yaml");
+  const CameraConfig c =
+      LoadCameraConfigFile(testing::SourceDir() / "data/sensors/nav_camera.yaml");
   EXPECT_EQ(c.name, "nav_camera");
   EXPECT_EQ(c.width, 512);
   EXPECT_EQ(c.bits, 12);
@@ -141,7 +142,8 @@ TEST(Camera, DistortedFrameSamplesTheUndistortedRay) {
       const Eigen::Vector2d xn =
           k.distortion.Undistort(Eigen::Vector2d((u - k.cx) / k.fx, (v - k.cy) / k.fy));
       const double expected = 1e4 * (0.5 + 1e-3 * k.fx * xn.x());
-      worst = std::max(worst, std::abs(f.dn.pixels[static_cast<size_t>(v) * k.width + u] - expected));
+      worst =
+          std::max(worst, std::abs(f.dn.pixels[static_cast<size_t>(v) * k.width + u] - expected));
     }
   }
   EXPECT_LE(worst, 0.51);  // rounding to DN only
@@ -162,7 +164,8 @@ TEST(Camera, ExposureAndNoiseMatchTheirStatistics) {
   const CameraFrame f = cam.CalcFrame(NadirPose(0, 0, 100), SunInM(0, 45), SimTime(), &rng);
   const CameraExposureConfig& e = c.exposure;
   const double gain = e.full_well_e / 4095.0;
-  const double mean_e = 0.1 * e.signal_e_per_s_at_unit_if * e.time_s + e.dark_current_e_per_s * e.time_s;
+  const double mean_e =
+      0.1 * e.signal_e_per_s_at_unit_if * e.time_s + e.dark_current_e_per_s * e.time_s;
   const double mean_dn = mean_e / gain + e.black_level_dn;
   const double var_dn = (mean_e + e.read_noise_e * e.read_noise_e) / (gain * gain) + 1.0 / 12.0;
   double s = 0, s2 = 0;
@@ -203,7 +206,8 @@ TEST(Camera, NeverPassesABlackFrameOff) {
   EXPECT_FALSE(f.valid);
   EXPECT_NE(f.flag.find("no lit pixel"), std::string::npos) << f.flag;
   // At night a dark frame is a valid result.
-  const CameraFrame night = black.CalcFrame(NadirPose(0, 0, 100), SunInM(0, -10), SimTime(), nullptr);
+  const CameraFrame night =
+      black.CalcFrame(NadirPose(0, 0, 100), SunInM(0, -10), SimTime(), nullptr);
   EXPECT_TRUE(night.valid) << night.flag;
   // Below the terrain: flagged, not rendered.
   Camera cam(c, std::make_unique<RampRenderer>(0.5, 0.0), Plane(), Site());
@@ -215,8 +219,8 @@ TEST(Camera, NeverPassesABlackFrameOff) {
 TEST(Camera, WritesImageDepthAndSidecar) {
   CameraConfig c = ExactDetector();
   Camera cam(c, std::make_unique<RampRenderer>(0.5, 1e-3), Plane(), Site());
-  const CameraFrame f =
-      cam.CalcFrame(NadirPose(1, 2, 100), SunInM(0, 30), SimTime::FromMicroseconds(1500000), nullptr);
+  const CameraFrame f = cam.CalcFrame(NadirPose(1, 2, 100), SunInM(0, 30),
+                                      SimTime::FromMicroseconds(1500000), nullptr);
   const auto dir = testing::MakeTempDir("camera_write");
   const CameraFramePaths paths = SingleFramePaths(dir, f.bits);
   EXPECT_EQ(paths.image.filename(), "image.tif");
