@@ -10,13 +10,13 @@ set(TRNSIM_RENDER_EMBREE_SOURCES
 )
 # --- EGL/OpenGL renderer and photometry (camera area) ---
 set(TRNSIM_RENDER_GL_SOURCES
-)
   photometry.cpp
   scene_renderer.cpp
   terrain_mesh.cpp
   gl_renderer.cpp
   raycast_renderer.cpp
   image_io.cpp
+)
 trnsim_add_library(render
   ${TRNSIM_RENDER_RAYMARCH_SOURCES}
   ${TRNSIM_RENDER_EMBREE_SOURCES}
