@@ -57,4 +57,12 @@ sensors:
     rate_hz: 5
     phases: [braking, approach, vertical_descent]
   # --- camera area ---
+  nav_camera:                   # frames into images/nav_camera_NNNNNN.*, index in sensors/nav_camera.csv
+    type: camera
+    camera: ../sensors/nav_camera.yaml
+    rate_hz: 0.2
+    phases: [braking, approach]
+    max_height_m: 5000          # the last part of braking and the approach
+    sun_azimuth_deg: 90
+    sun_elevation_deg: 20
 output: {rate_hz: 1, terrain_map_half_width_m: 12000, terrain_map_points: 97}
