@@ -87,5 +87,24 @@ TEST(LidarCli, BadInputIsOneLineAndExitTwo) {
   EXPECT_FALSE(std::filesystem::exists(dir / "f" / "frame.json"));
 }
 
+TEST(LidarCli, FramesAlongTheNominalScenario) {
+  const auto dir = testing::MakeTempDir("lidar_cli_scenario");
+  const testing::CliResult r = testing::RunCli(
+      "lidar --scenario " + (testing::SourceDir() / "data/scenarios/nominal_lsam_sensors.yaml").string() +
+      " --times 4790,4810 --out " + dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (int k = 0; k < 2; ++k) {
+    const auto frame = dir / ("frame_000" + std::to_string(k));
+    ASSERT_TRUE(std::filesystem::exists(frame / "frame.json")) << frame;
+    const nlohmann::json j = nlohmann::json::parse(ReadTextFile(frame / "frame.json"));
+    EXPECT_NEAR(j["t_s"].get<double>(), k == 0 ? 4790.0 : 4810.0, 0.1);
+    EXPECT_GT(j["valid_pixels"].get<int>(), 16000);  // approach, a few hundred metres up
+  }
+  // The run's own flash-LIDAR frames (the scenario enables them in approach).
+  EXPECT_TRUE(std::filesystem::exists(dir / "run" / "sensors" / "hazard_lidar.csv"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "run" / "sensors" / "ndl.csv"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "run" / "lidar" / "hazard_lidar" / "frame_0000" / "cloud_M.pcd"));
+}
+
 }  // namespace
 }  // namespace trnsim
