@@ -91,7 +91,8 @@ TEST(LidarCli, FramesAlongTheNominalScenario) {
   const auto dir = testing::MakeTempDir("lidar_cli_scenario");
   const testing::CliResult r = testing::RunCli(
       "lidar --scenario " + (testing::SourceDir() / "data/scenarios/nominal_lsam_sensors.yaml").string() +
-      " --times 4790,4810 --out " + dir.string());
+      " --times 4790,4810 --sensor " + (testing::SourceDir() / "data/sensors/flash_lidar.yaml").string() +
+      " --out " + dir.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   for (int k = 0; k < 2; ++k) {
     const auto frame = dir / ("frame_000" + std::to_string(k));
