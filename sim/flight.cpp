@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <utility>
 
@@ -404,9 +405,55 @@ FlightResult FlightSimulator::Fly(const FlightPlan& plan) {
   thrust = 0.0;
   throttle = 0.0;
   {
-    const IntegrationResult r = coast.Integrate(f, t, y, options_.max_flight_time_s,
-                                                {ev_pdi, ev_periapsis, ev_impact}, &sampler);
-    accumulate(r);
+    // Coast with long steps until the altitude falls through
+    // coast_models_altitude_m, then tick the models that run in the coast.
+    bool coast_models = false;
+    for (const ScheduledModel* m : models_) coast_models |= m->RunsInPhase(phase);
+    const EventFunction ev_models_on{
+        "coast_models_on",
+        [&](double, const SimState& s) { return Altitude(s) - options_.coast_models_altitude_m; },
+        -1};
+    std::vector<EventFunction> coast_events{ev_pdi, ev_periapsis, ev_impact};
+    IntegrationResult r;
+    r.event_index = 3;  // "models on" unless the long-step coast below says otherwise
+    if (!coast_models || Altitude(y) > options_.coast_models_altitude_m) {
+      if (coast_models) coast_events.push_back(ev_models_on);
+      r = coast.Integrate(f, t, y, options_.max_flight_time_s, coast_events, &sampler);
+      accumulate(r);
+    }
+    if (coast_models && r.event_index == 3) {
+      // Scheduled coast: integrate from tick to tick, updating the models.
+      coast_events.resize(3);
+      std::vector<int64_t> next_model(models_.size());
+      for (size_t i = 0; i < models_.size(); ++i) {
+        next_model[i] = NextMultiple(SimTime::FromSeconds(t).us(), models_[i]->period().us());
+      }
+      r.event_index = -1;
+      while (r.event_index < 0 && t < options_.max_flight_time_s) {
+        int64_t tick = std::numeric_limits<int64_t>::max();
+        for (size_t i = 0; i < models_.size(); ++i) {
+          if (models_[i]->RunsInPhase(phase)) tick = std::min(tick, next_model[i]);
+        }
+        const double t_tick =
+            std::min(static_cast<double>(tick) * 1e-6, options_.max_flight_time_s);
+        r = coast.Integrate(f, t, y, t_tick, coast_events, &sampler);
+        accumulate(r);
+        if (r.event_index >= 0) break;
+        for (size_t i = 0; i < models_.size(); ++i) {
+          if (next_model[i] != tick) continue;
+          next_model[i] += models_[i]->period().us();
+          if (!models_[i]->RunsInPhase(phase)) continue;
+          const KinematicState k = truth_at(t, y);
+          if (!models_[i]->IsActive(phase, k)) continue;
+          ModelContext ctx;
+          ctx.phase = phase;
+          ctx.terrain = world_.terrain;
+          ctx.ray_caster = world_.ray_caster;
+          ctx.landing_frame = world_.landing_frame;
+          models_[i]->Update(SimTime::FromMicroseconds(tick), k, ctx);
+        }
+      }
+    }
     if (r.event_index == 1) {
       res.periapsis_altitude_m = Altitude(y);
       res.periapsis_time_s = t;

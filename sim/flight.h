@@ -82,6 +82,10 @@ struct FlightPlan {
 
 struct FlightOptions {
   double pdi_altitude_m = 19300.0;
+  /// Scheduled models that run in the descent coast (the altimeter: REFERENCE.md,
+  /// "altimeter from 20 km truth altitude") start ticking when the altitude
+  /// falls through this value; above it the coast keeps its long steps.
+  double coast_models_altitude_m = 20000.0;
   BurnModel burn_model = BurnModel::kImpulsive;
   double output_rate_hz = 1.0;
   double max_flight_time_s = 30000.0;

@@ -14,8 +14,10 @@
 namespace trnsim {
 namespace {
 
-// Sensors sample from PDI on (the reference starts the altimeter updates with
-// the braking phase); coast phases are not ticked.
+// Sensors sample in the powered descent phases; the altimeter also samples in
+// the descent coast once the altitude falls through
+// FlightOptions::coast_models_altitude_m (20 km: REFERENCE.md starts the
+// altimeter at 20 km truth altitude; it reports valid=false beyond its range).
 bool IsDescentPhase(FlightPhase p) {
   return p == FlightPhase::kBraking || p == FlightPhase::kApproach ||
          p == FlightPhase::kVerticalDescent;
@@ -29,7 +31,9 @@ class AltimeterModel final : public ScheduledModel {
         period_(SimTime::PeriodOfRate(config.rate_hz)) {}
   std::string name() const override { return name_; }
   SimTime period() const override { return period_; }
-  bool RunsInPhase(FlightPhase phase) const override { return IsDescentPhase(phase); }
+  bool RunsInPhase(FlightPhase phase) const override {
+    return phase == FlightPhase::kDescentCoast || IsDescentPhase(phase);
+  }
   void Update(SimTime t, const KinematicState& truth, const ModelContext& ctx) override {
     KinematicState s = truth;
     s.t = t;
