@@ -33,6 +33,7 @@
 #include <string>
 #include <vector>
 
+#include "apps/cli_util.h"
 #include "apps/commands.h"
 #include "core/errors.h"
 #include "core/frames.h"
@@ -62,25 +63,6 @@ struct LidarArgs {
   std::string out;
 };
 
-std::vector<double> ParseNumbers(const std::string& text, const char* what, size_t count) {
-  std::string s = text;
-  for (char& c : s) {
-    if (c == ',') c = ' ';
-  }
-  std::istringstream in(s);
-  std::vector<double> v;
-  double x = 0;
-  while (in >> x) v.push_back(x);
-  if (!in.eof() || (count > 0 && v.size() != count) || v.empty()) {
-    throw UsageError(fmt::format("{} '{}': expected {} numbers", what, text,
-                                 count > 0 ? std::to_string(count) : "some"));
-  }
-  for (double y : v) {
-    if (!std::isfinite(y)) throw UsageError(fmt::format("{} '{}': numbers must be finite", what, text));
-  }
-  return v;
-}
-
 // Throws when no pixel direction of the sensor points below the local horizontal.
 void CheckSeesGround(const FlashLidar& lidar, const Pose& X_MS, const Eigen::Vector3d& up_M,
                      const std::string& sensor_path) {
@@ -104,29 +86,11 @@ void CheckSeesGround(const FlashLidar& lidar, const Pose& X_MS, const Eigen::Vec
 
 void LidarSingle(const LidarArgs& a) {
   if (a.pose.empty()) throw UsageError("--pose \"x y z roll pitch yaw\" is required with --dem");
-  const std::vector<double> pose = ParseNumbers(a.pose, "--pose", 6);
+  const Pose X_LS = ParseViewPose(a.pose);
   const FlashLidarConfig cfg = LoadFlashLidarConfigFile(a.sensor);
   std::unique_ptr<RasterTerrain> dem = LoadDem(a.dem);
-  double lat = 0, lon = 0;
-  if (!a.site.empty()) {
-    const std::vector<double> ll = ParseNumbers(a.site, "--site", 2);
-    if (std::abs(ll[0]) > 90) throw UsageError(fmt::format("--site '{}': latitude beyond +-90 deg", a.site));
-    lat = ll[0] * kDegToRad;
-    lon = WrapLongitude(ll[1] * kDegToRad);
-  } else {
-    const GeoBox b = dem->bounds();
-    lat = 0.5 * (b.lat_min_rad + b.lat_max_rad);
-    double lon_max = b.lon_max_rad;
-    if (lon_max < b.lon_min_rad) lon_max += 2 * kPi;
-    lon = WrapLongitude(0.5 * (b.lon_min_rad + lon_max));
-  }
-  if (!dem->Covers(lat, lon)) {
-    throw DataError(a.dem, fmt::format("the site ({:.6f}, {:.6f}) deg is outside the DEM",
-                                       lat * kRadToDeg, lon * kRadToDeg));
-  }
-  const LandingFrame L(lat, lon);
-  const Pose X_LS = MakeViewPoseInL({pose[0], pose[1], pose[2]}, pose[3] * kDegToRad,
-                                    pose[4] * kDegToRad, pose[5] * kDegToRad);
+  const LandingFrame L = ResolveSite(*dem, a.dem, a.site);
+  const double lat = L.lat_rad(), lon = L.lon_rad();
   const Pose X_MS = L.X_ML() * X_LS;
   const Geodetic g_s = Ellipsoid::Moon().CalcGeodetic(X_MS.translation());
   if (!dem->Covers(g_s.lat_rad, g_s.lon_rad)) {
@@ -136,20 +100,23 @@ void LidarSingle(const LidarArgs& a) {
   if (!std::isfinite(h)) {
     spdlog::warn("lidar: the DEM has no data right below the sensor");
   } else if (h <= 0.0) {
-    throw ConfigError("--pose", 0, "pose", fmt::format("the sensor is {:.2f} m below the terrain", -h));
+    throw ConfigError("--pose", 0, "pose",
+                      fmt::format("the sensor is {:.2f} m below the terrain", -h));
   }
   FlashLidar lidar(cfg, RngStreams(a.seed, 0).Stream(cfg.name));
   const Geodetic g = Ellipsoid::Moon().CalcGeodetic(X_MS.translation());
   CheckSeesGround(lidar, X_MS, Ellipsoid::Moon().CalcNormal(g.lat_rad, g.lon_rad), a.sensor);
 
-  spdlog::info("lidar: {} ({:.3g} m posts), site ({:.5f}, {:.5f}) deg, sensor {:.1f} m above the "
-               "terrain",
-               dem->description(), dem->resolution_m(), lat * kRadToDeg, lon * kRadToDeg, h);
+  spdlog::info(
+      "lidar: {} ({:.3g} m posts), site ({:.5f}, {:.5f}) deg, sensor {:.1f} m above the "
+      "terrain",
+      dem->description(), dem->resolution_m(), lat * kRadToDeg, lon * kRadToDeg, h);
   const EmbreeScene scene(*dem, PlanSceneLayers(*dem, L, {}));
   if (scene.stats().hole_cells > 0) {
-    spdlog::warn("lidar: the DEM has {} cells with no data; pixels that land there return "
-                 "nothing (NaN in range.tif, absent from the clouds)",
-                 scene.stats().hole_cells);
+    spdlog::warn(
+        "lidar: the DEM has {} cells with no data; pixels that land there return "
+        "nothing (NaN in range.tif, absent from the clouds)",
+        scene.stats().hole_cells);
   }
   const FlashLidarFrame f = lidar.CalcFrameAt(X_MS, SimTime::FromSeconds(a.time_s), scene);
   if (f.valid_count() == 0) {
@@ -184,16 +151,18 @@ void LidarAlongScenario(const LidarArgs& a) {
   if (yaml == "{}\n" || yaml == "null\n") yaml.clear();
   std::string list;
   for (double t : times) list += std::string(list.empty() ? "" : ", ") + FormatDouble(t);
-  yaml += fmt::format("lidar_capture:\n  type: flash_lidar\n  sensor: \"{}\"\n  times_s: [{}]\n"
-                      "  max_frames: {}\n  output_dir: \"{}\"\n",
-                      sensor.string(), list, times.size(), dir.string());
+  yaml += fmt::format(
+      "lidar_capture:\n  type: flash_lidar\n  sensor: \"{}\"\n  times_s: [{}]\n"
+      "  max_frames: {}\n  output_dir: \"{}\"\n",
+      sensor.string(), list, times.size(), dir.string());
   sc.sensors = ConfigNode::LoadString(yaml, sc.source + " (sensors + lidar capture)",
                                       std::filesystem::path(sc.source).parent_path());
-  spdlog::info("lidar: flying {} and capturing {} frames (run folder {})", a.scenario,
-               times.size(), (dir / "run").string());
+  spdlog::info("lidar: flying {} and capturing {} frames (run folder {})", a.scenario, times.size(),
+               (dir / "run").string());
   RunScenario(sc, dir / "run");
   int frames = 0;
-  while (std::filesystem::exists(dir / fmt::format("frame_{:04d}", frames) / "frame.json")) ++frames;
+  while (std::filesystem::exists(dir / fmt::format("frame_{:04d}", frames) / "frame.json"))
+    ++frames;
   if (frames < static_cast<int>(times.size())) {
     spdlog::warn("lidar: {} of {} frames captured (the flight ended before the later times)",
                  frames, times.size());
@@ -225,7 +194,8 @@ void AddLidarCommand(CLI::App& app) {
       LidarAlongScenario(*args);
       return;
     }
-    if (args->dem.empty()) throw UsageError("give --dem DEM (single frame) or --scenario S --times");
+    if (args->dem.empty())
+      throw UsageError("give --dem DEM (single frame) or --scenario S --times");
     LidarSingle(*args);
   });
 }

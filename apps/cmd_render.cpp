@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "apps/cli_util.h"
 #include "apps/commands.h"
 #include "core/errors.h"
 #include "core/frames.h"
@@ -50,47 +51,15 @@ struct RenderArgs {
   std::string out;
 };
 
-std::vector<double> ParseNumbers(const std::string& text, const char* what, size_t count) {
-  std::string s = text;
-  for (char& c : s) {
-    if (c == ',') c = ' ';
-  }
-  std::istringstream in(s);
-  std::vector<double> v;
-  double x = 0;
-  while (in >> x) v.push_back(x);
-  if (!in.eof() || (count > 0 && v.size() != count) || v.empty()) {
-    throw UsageError(fmt::format("{} '{}': expected {} numbers", what, text,
-                                 count > 0 ? std::to_string(count) : "some"));
-  }
-  return v;
-}
-
 void RenderSingle(const RenderArgs& a) {
   if (a.pose.empty()) throw UsageError("--pose \"x y z roll pitch yaw\" is required with --dem");
   if (a.out.empty()) throw UsageError("--out DIR is required");
-  const std::vector<double> pose = ParseNumbers(a.pose, "--pose", 6);
+  const Pose X_LC = ParseViewPose(a.pose);
   CameraConfig cfg = LoadCameraConfigFile(a.camera);
   std::unique_ptr<RasterTerrain> dem = LoadDem(a.dem);
-  double lat = 0, lon = 0;
-  if (!a.site.empty()) {
-    const std::vector<double> ll = ParseNumbers(a.site, "--site", 2);
-    lat = ll[0] * kDegToRad;
-    lon = ll[1] * kDegToRad;
-  } else {
-    const GeoBox b = dem->bounds();
-    lat = 0.5 * (b.lat_min_rad + b.lat_max_rad);
-    double lon_max = b.lon_max_rad;
-    if (lon_max < b.lon_min_rad) lon_max += 2 * kPi;
-    lon = WrapLongitude(0.5 * (b.lon_min_rad + lon_max));
-  }
-  if (!dem->Covers(lat, lon)) {
-    throw DataError(a.dem, fmt::format("the site ({:.6f}, {:.6f}) deg is outside the DEM",
-                                       lat * kRadToDeg, lon * kRadToDeg));
-  }
-  const LandingFrame L(lat, lon);
-  const Pose X_MC = L.X_ML() * MakeViewPoseInL({pose[0], pose[1], pose[2]}, pose[3] * kDegToRad,
-                                               pose[4] * kDegToRad, pose[5] * kDegToRad);
+  const LandingFrame L = ResolveSite(*dem, a.dem, a.site);
+  const double lat = L.lat_rad(), lon = L.lon_rad();
+  const Pose X_MC = L.X_ML() * X_LC;
   // Bad poses before the (costly) mesh build.
   const double h = dem->CalcHeightAboveTerrain(X_MC.translation());
   if (!std::isfinite(h)) {
