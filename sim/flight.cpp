@@ -304,6 +304,40 @@ FlightResult FlightSimulator::Fly(const FlightPlan& plan) {
     y = r.y;
   };
 
+  // Scheduler helpers shared by the powered phases and the scheduled coast.
+  // First tick of every model at or after the current time.
+  auto first_model_ticks = [&]() {
+    std::vector<int64_t> next(models_.size());
+    for (size_t i = 0; i < models_.size(); ++i) {
+      next[i] = NextMultiple(SimTime::FromSeconds(t).us(), models_[i]->period().us());
+    }
+    return next;
+  };
+  // Earliest pending tick of the models that run in this phase (or `bound`).
+  auto next_model_tick = [&](const std::vector<int64_t>& next, int64_t bound) {
+    for (size_t i = 0; i < models_.size(); ++i) {
+      if (models_[i]->RunsInPhase(phase)) bound = std::min(bound, next[i]);
+    }
+    return bound;
+  };
+  // Updates the models due at `tick` (they see the state at the tick) and
+  // advances their next ticks.
+  auto update_models = [&](int64_t tick, std::vector<int64_t>* next) {
+    for (size_t i = 0; i < models_.size(); ++i) {
+      if ((*next)[i] != tick) continue;
+      (*next)[i] += models_[i]->period().us();
+      if (!models_[i]->RunsInPhase(phase)) continue;
+      const KinematicState k = truth_at(t, y);
+      if (!models_[i]->IsActive(phase, k)) continue;
+      ModelContext ctx;
+      ctx.phase = phase;
+      ctx.terrain = world_.terrain;
+      ctx.ray_caster = world_.ray_caster;
+      ctx.landing_frame = world_.landing_frame;
+      models_[i]->Update(SimTime::FromMicroseconds(tick), k, ctx);
+    }
+  };
+
   // Powered flight of one phase with the scheduler. Returns the index of the
   // event that ended it (into `events`), or -1 on timeout (overdue).
   const int64_t guidance_period_us = SimTime::PeriodOfRate(gcfg.rate_hz).us();
@@ -311,39 +345,18 @@ FlightResult FlightSimulator::Fly(const FlightPlan& plan) {
     update_guidance();  // event-triggered update at the phase start
     if (phase == FlightPhase::kBraking) res.pdi_throttle_demand = stats.first_throttle_demand;
     int64_t next_guid = NextMultiple(SimTime::FromSeconds(t).us(), guidance_period_us);
-    std::vector<int64_t> next_model(models_.size());
-    for (size_t i = 0; i < models_.size(); ++i) {
-      next_model[i] = NextMultiple(SimTime::FromSeconds(t).us(), models_[i]->period().us());
-    }
+    std::vector<int64_t> next_model = first_model_ticks();
     if (options_.limit_propellant) events.push_back(ev_propellant);
     long segments = 0;
     while (true) {
-      int64_t tick = next_guid;
-      for (size_t i = 0; i < models_.size(); ++i) {
-        if (models_[i]->RunsInPhase(phase)) tick = std::min(tick, next_model[i]);
-      }
+      const int64_t tick = next_model_tick(next_model, next_guid);
       const double t_tick = static_cast<double>(tick) * 1e-6;
       if (t_tick > deadline_s) return -1;
       const IntegrationResult r = powered.Integrate(f, t, y, t_tick, events, &sampler);
       accumulate(r);
       if (r.event_index >= 0) return r.event_index;
       // Scheduled models first (they see the state at the tick), then guidance.
-      for (size_t i = 0; i < models_.size(); ++i) {
-        if (next_model[i] == tick) {
-          if (models_[i]->RunsInPhase(phase)) {
-            const KinematicState k = truth_at(t, y);
-            if (models_[i]->IsActive(phase, k)) {
-              ModelContext ctx;
-              ctx.phase = phase;
-              ctx.terrain = world_.terrain;
-              ctx.ray_caster = world_.ray_caster;
-              ctx.landing_frame = world_.landing_frame;
-              models_[i]->Update(SimTime::FromMicroseconds(tick), k, ctx);
-            }
-          }
-          next_model[i] += models_[i]->period().us();
-        }
-      }
+      update_models(tick, &next_model);
       if (tick == next_guid) {
         update_guidance();
         next_guid += guidance_period_us;
@@ -424,34 +437,16 @@ FlightResult FlightSimulator::Fly(const FlightPlan& plan) {
     if (coast_models && r.event_index == 3) {
       // Scheduled coast: integrate from tick to tick, updating the models.
       coast_events.resize(3);
-      std::vector<int64_t> next_model(models_.size());
-      for (size_t i = 0; i < models_.size(); ++i) {
-        next_model[i] = NextMultiple(SimTime::FromSeconds(t).us(), models_[i]->period().us());
-      }
+      std::vector<int64_t> next_model = first_model_ticks();
       r.event_index = -1;
       while (r.event_index < 0 && t < options_.max_flight_time_s) {
-        int64_t tick = std::numeric_limits<int64_t>::max();
-        for (size_t i = 0; i < models_.size(); ++i) {
-          if (models_[i]->RunsInPhase(phase)) tick = std::min(tick, next_model[i]);
-        }
+        const int64_t tick = next_model_tick(next_model, std::numeric_limits<int64_t>::max());
         const double t_tick =
             std::min(static_cast<double>(tick) * 1e-6, options_.max_flight_time_s);
         r = coast.Integrate(f, t, y, t_tick, coast_events, &sampler);
         accumulate(r);
         if (r.event_index >= 0) break;
-        for (size_t i = 0; i < models_.size(); ++i) {
-          if (next_model[i] != tick) continue;
-          next_model[i] += models_[i]->period().us();
-          if (!models_[i]->RunsInPhase(phase)) continue;
-          const KinematicState k = truth_at(t, y);
-          if (!models_[i]->IsActive(phase, k)) continue;
-          ModelContext ctx;
-          ctx.phase = phase;
-          ctx.terrain = world_.terrain;
-          ctx.ray_caster = world_.ray_caster;
-          ctx.landing_frame = world_.landing_frame;
-          models_[i]->Update(SimTime::FromMicroseconds(tick), k, ctx);
-        }
+        update_models(tick, &next_model);
       }
     }
     if (r.event_index == 1) {
