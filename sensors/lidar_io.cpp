@@ -158,8 +158,8 @@ Eigen::Vector2d WriteRangePreviewPng(const std::filesystem::path& path,
   GDALDriver* png = GetGDALDriverManager()->GetDriverByName("PNG");
   if (!mem || !png) throw DataError(path, "GDAL has no MEM/PNG driver");
   GDALDataset* src = mem->Create("", cols, rows, 1, GDT_UInt16, nullptr);
-  if (src->GetRasterBand(1)->RasterIO(GF_Write, 0, 0, cols, rows, px.data(), cols, rows,
-                                      GDT_UInt16, 0, 0) != CE_None) {
+  if (src->GetRasterBand(1)->RasterIO(GF_Write, 0, 0, cols, rows, px.data(), cols, rows, GDT_UInt16,
+                                      0, 0) != CE_None) {
     GDALClose(src);
     throw DataError(path, "cannot fill the preview");
   }
@@ -204,6 +204,29 @@ void WritePly(const std::filesystem::path& path, const std::vector<Eigen::Vector
   WriteFileAtomically(path, h.str() + PackPoints(xyz, t, double_xyz));
 }
 
+namespace {
+// Decodes `count` binary little-endian records of pc->fields from bytes[pos..]
+// (the data part of a PCD or PLY file).
+void DecodeRecords(const std::filesystem::path& path, const std::string& bytes, size_t pos,
+                   int64_t count, const char* size_message, PointCloudFile* pc) {
+  size_t rec = 0;
+  for (int s : pc->sizes) rec += static_cast<size_t>(s);
+  if (bytes.size() - pos != static_cast<size_t>(count) * rec) throw DataError(path, size_message);
+  pc->points.resize(count);
+  try {
+    for (int64_t i = 0; i < count; ++i) {
+      const char* p = bytes.data() + pos + i * rec;
+      for (size_t f = 0; f < pc->fields.size(); ++f) {
+        pc->points[i].push_back(ReadValue(p, pc->types[f], pc->sizes[f]));
+        p += pc->sizes[f];
+      }
+    }
+  } catch (const std::invalid_argument& e) {
+    throw DataError(path, e.what());
+  }
+}
+}  // namespace
+
 PointCloudFile ReadPcd(const std::filesystem::path& path) {
   const std::string bytes = ReadAll(path);
   PointCloudFile pc;
@@ -247,23 +270,8 @@ PointCloudFile ReadPcd(const std::filesystem::path& path) {
   for (int c : counts) {
     if (c != 1) throw DataError(path, "PCD fields with COUNT != 1 are not supported");
   }
-  int rec = 0;
-  for (int s : pc.sizes) rec += s;
-  if (bytes.size() - pos != static_cast<size_t>(npoints) * rec) {
-    throw DataError(path, "PCD data size does not match POINTS x record size");
-  }
-  pc.points.resize(npoints);
-  try {
-    for (int64_t i = 0; i < npoints; ++i) {
-      const char* p = bytes.data() + pos + i * rec;
-      for (size_t f = 0; f < pc.fields.size(); ++f) {
-        pc.points[i].push_back(ReadValue(p, pc.types[f], pc.sizes[f]));
-        p += pc.sizes[f];
-      }
-    }
-  } catch (const std::invalid_argument& e) {
-    throw DataError(path, e.what());
-  }
+  DecodeRecords(path, bytes, pos, npoints, "PCD data size does not match POINTS x record size",
+                &pc);
   return pc;
 }
 
@@ -303,23 +311,7 @@ PointCloudFile ReadPly(const std::filesystem::path& path) {
   if (bytes.rfind("ply\n", 0) != 0 || !ok_format || !ended || nvert < 0 || pc.fields.empty()) {
     throw DataError(path, "malformed or unsupported PLY header");
   }
-  int rec = 0;
-  for (int s : pc.sizes) rec += s;
-  if (bytes.size() - pos != static_cast<size_t>(nvert) * rec) {
-    throw DataError(path, "PLY data size does not match the vertex count");
-  }
-  pc.points.resize(nvert);
-  try {
-    for (int64_t i = 0; i < nvert; ++i) {
-      const char* p = bytes.data() + pos + i * rec;
-      for (size_t f = 0; f < pc.fields.size(); ++f) {
-        pc.points[i].push_back(ReadValue(p, pc.types[f], pc.sizes[f]));
-        p += pc.sizes[f];
-      }
-    }
-  } catch (const std::invalid_argument& e) {
-    throw DataError(path, e.what());
-  }
+  DecodeRecords(path, bytes, pos, nvert, "PLY data size does not match the vertex count", &pc);
   return pc;
 }
 
@@ -339,7 +331,8 @@ void WriteFlashLidarFrame(const std::filesystem::path& dir, const FlashLidarFram
   std::ostringstream vp;
   vp.precision(17);
   vp << frame.X_MS.translation().x() << " " << frame.X_MS.translation().y() << " "
-     << frame.X_MS.translation().z() << " " << q.w() << " " << q.x() << " " << q.y() << " " << q.z();
+     << frame.X_MS.translation().z() << " " << q.w() << " " << q.x() << " " << q.y() << " "
+     << q.z();
   // cloud_M's VIEWPOINT is the sensor's pose in M at the frame start.
   WritePcd(dir / "cloud_M.pcd", frame.points_M, frame.point_time_s, true, vp.str());
   if (c.write_ply) {
@@ -355,7 +348,8 @@ void WriteFlashLidarFrame(const std::filesystem::path& dir, const FlashLidarFram
   j["X_MS"] = PoseJson(frame.X_MS);
   if (meta.X_LS) j["X_LS"] = PoseJson(*meta.X_LS);
   if (std::isfinite(meta.site_lat_rad)) {
-    j["site"] = {{"lat_deg", meta.site_lat_rad * kRadToDeg}, {"lon_deg", meta.site_lon_rad * kRadToDeg}};
+    j["site"] = {{"lat_deg", meta.site_lat_rad * kRadToDeg},
+                 {"lon_deg", meta.site_lon_rad * kRadToDeg}};
   }
   j["intrinsics"] = {
       {"model", "pinhole: d_S = normalize((col + 0.5 - cx) / fx, (row + 0.5 - cy) / fy, 1)"},
@@ -375,10 +369,11 @@ void WriteFlashLidarFrame(const std::filesystem::path& dir, const FlashLidarFram
                 {"dropout_probability", c.dropout_probability},
                 {"min_range_m", c.min_range_m},
                 {"max_range_m", c.max_range_m}};
-  j["preview"] = {{"file", "range_preview.png"},
-                  {"encoding", "uint16: 0 = no return, 1 + round(65534 (r - min) / (max - min))"},
-                  {"min_range_m", std::isfinite(span[0]) ? nlohmann::json(span[0]) : nlohmann::json()},
-                  {"max_range_m", std::isfinite(span[1]) ? nlohmann::json(span[1]) : nlohmann::json()}};
+  j["preview"] = {
+      {"file", "range_preview.png"},
+      {"encoding", "uint16: 0 = no return, 1 + round(65534 (r - min) / (max - min))"},
+      {"min_range_m", std::isfinite(span[0]) ? nlohmann::json(span[0]) : nlohmann::json()},
+      {"max_range_m", std::isfinite(span[1]) ? nlohmann::json(span[1]) : nlohmann::json()}};
   j["valid_pixels"] = frame.valid_count();
   j["no_return_pixels"] = frame.rows * frame.cols - frame.valid_count();
   j["seed"] = meta.seed;
