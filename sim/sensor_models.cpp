@@ -23,16 +23,20 @@ bool IsDescentPhase(FlightPhase p) {
          p == FlightPhase::kVerticalDescent;
 }
 
-class AltimeterModel final : public ScheduledModel {
+// A sensor sampled at its rate in the descent phases (and optionally in the
+// descent coast), its samples written to sensors/<name>.csv by its Log type.
+template <typename Sensor, typename Sample, typename Log>
+class LoggedSensorModel final : public ScheduledModel {
  public:
-  AltimeterModel(std::string name, const AltimeterConfig& config, Rng rng)
+  LoggedSensorModel(std::string name, Sensor sensor, double rate_hz, bool runs_in_coast)
       : name_(std::move(name)),
-        sensor_(config, rng),
-        period_(SimTime::PeriodOfRate(config.rate_hz)) {}
+        sensor_(std::move(sensor)),
+        period_(SimTime::PeriodOfRate(rate_hz)),
+        runs_in_coast_(runs_in_coast) {}
   std::string name() const override { return name_; }
   SimTime period() const override { return period_; }
   bool RunsInPhase(FlightPhase phase) const override {
-    return phase == FlightPhase::kDescentCoast || IsDescentPhase(phase);
+    return (runs_in_coast_ && phase == FlightPhase::kDescentCoast) || IsDescentPhase(phase);
   }
   void Update(SimTime t, const KinematicState& truth, const ModelContext& ctx) override {
     KinematicState s = truth;
@@ -41,47 +45,22 @@ class AltimeterModel final : public ScheduledModel {
   }
   void Finish(const std::filesystem::path& out_dir) override {
     if (out_dir.empty()) return;
-    AltimeterLog log(out_dir / "sensors" / (name_ + ".csv"));
-    for (const auto& s : samples_) log.Append(s);
+    Log log(out_dir / "sensors" / (name_ + ".csv"));
+    for (const auto& sample : samples_) log.Append(sample);
     log.Commit();
   }
   long samples() const override { return static_cast<long>(samples_.size()); }
 
  private:
   std::string name_;
-  Altimeter sensor_;
+  Sensor sensor_;
   SimTime period_;
-  std::vector<AltimeterSample> samples_;
+  bool runs_in_coast_;
+  std::vector<Sample> samples_;
 };
 
-class VelocimeterModel final : public ScheduledModel {
- public:
-  VelocimeterModel(std::string name, const VelocimeterConfig& config, Rng rng)
-      : name_(std::move(name)),
-        sensor_(config, rng),
-        period_(SimTime::PeriodOfRate(config.rate_hz)) {}
-  std::string name() const override { return name_; }
-  SimTime period() const override { return period_; }
-  bool RunsInPhase(FlightPhase phase) const override { return IsDescentPhase(phase); }
-  void Update(SimTime t, const KinematicState& truth, const ModelContext& ctx) override {
-    KinematicState s = truth;
-    s.t = t;
-    samples_.push_back(sensor_.CalcSample(s, *ctx.ray_caster, *ctx.terrain));
-  }
-  void Finish(const std::filesystem::path& out_dir) override {
-    if (out_dir.empty()) return;
-    VelocimeterLog log(out_dir / "sensors" / (name_ + ".csv"));
-    for (const auto& s : samples_) log.Append(s);
-    log.Commit();
-  }
-  long samples() const override { return static_cast<long>(samples_.size()); }
-
- private:
-  std::string name_;
-  Velocimeter sensor_;
-  SimTime period_;
-  std::vector<VelocimeterSample> samples_;
-};
+using AltimeterModel = LoggedSensorModel<Altimeter, AltimeterSample, AltimeterLog>;
+using VelocimeterModel = LoggedSensorModel<Velocimeter, VelocimeterSample, VelocimeterLog>;
 
 }  // namespace
 
@@ -91,15 +70,17 @@ ScheduledModelRegistry MakeDefaultModelRegistry() {
              [](const std::string& name, const ConfigNode& cfg,
                 const ModelBuildContext& ctx) -> std::unique_ptr<ScheduledModel> {
                cfg.MarkUsed("type");
-               return std::make_unique<AltimeterModel>(name, LoadAltimeterConfig(cfg),
-                                                       ctx.streams->Stream(name));
+               const AltimeterConfig c = LoadAltimeterConfig(cfg);
+               return std::make_unique<AltimeterModel>(
+                   name, Altimeter(c, ctx.streams->Stream(name)), c.rate_hz, true);
              });
   r.Register("velocimeter",
              [](const std::string& name, const ConfigNode& cfg,
                 const ModelBuildContext& ctx) -> std::unique_ptr<ScheduledModel> {
                cfg.MarkUsed("type");
-               return std::make_unique<VelocimeterModel>(name, LoadVelocimeterConfig(cfg),
-                                                         ctx.streams->Stream(name));
+               const VelocimeterConfig c = LoadVelocimeterConfig(cfg);
+               return std::make_unique<VelocimeterModel>(
+                   name, Velocimeter(c, ctx.streams->Stream(name)), c.rate_hz, false);
              });
   RegisterCameraModel(&r);  // camera area: sim/camera_model.h
   RegisterLidarModels(&r);  // lidar area: sim/lidar_models.h
