@@ -131,17 +131,32 @@ class FlashLidarModel final : public ScheduledModel {
   std::vector<Frame> frames_;
 };
 
-class DopplerLidarModel final : public ScheduledModel {
+// Name, period and phase set of a model that runs at a fixed rate in the
+// phases its scenario block lists.
+class PhasedModel : public ScheduledModel {
  public:
-  DopplerLidarModel(std::string name, DopplerLidarConfig config, std::set<FlightPhase> phases,
-                    Rng rng)
+  PhasedModel(std::string name, double rate_hz, std::set<FlightPhase> phases)
       : name_(std::move(name)),
-        ndl_(config, rng),
         phases_(std::move(phases)),
-        period_(SimTime::PeriodOfRate(config.rate_hz)) {}
+        period_(SimTime::PeriodOfRate(rate_hz)) {}
   std::string name() const override { return name_; }
   SimTime period() const override { return period_; }
   bool RunsInPhase(FlightPhase phase) const override { return phases_.count(phase) > 0; }
+
+ protected:
+  const std::string& model_name() const { return name_; }
+
+ private:
+  std::string name_;
+  std::set<FlightPhase> phases_;
+  SimTime period_;
+};
+
+class DopplerLidarModel final : public PhasedModel {
+ public:
+  DopplerLidarModel(std::string name, DopplerLidarConfig config, std::set<FlightPhase> phases,
+                    Rng rng)
+      : PhasedModel(std::move(name), config.rate_hz, std::move(phases)), ndl_(config, rng) {}
   void Update(SimTime t, const KinematicState& truth, const ModelContext& ctx) override {
     if (ctx.ray_caster == nullptr) return;
     BodyMotion m;
@@ -173,29 +188,20 @@ class DopplerLidarModel final : public ScheduledModel {
       }
       csv += "\n";
     }
-    WriteFileAtomically(out_dir / "sensors" / (name_ + ".csv"), csv);
+    WriteFileAtomically(out_dir / "sensors" / (model_name() + ".csv"), csv);
   }
   long samples() const override { return static_cast<long>(samples_.size()); }
 
  private:
-  std::string name_;
   DopplerLidar ndl_;
-  std::set<FlightPhase> phases_;
-  SimTime period_;
   std::vector<DopplerLidarSample> samples_;
 };
 
-class LaserAltimeterModel final : public ScheduledModel {
+class LaserAltimeterModel final : public PhasedModel {
  public:
   LaserAltimeterModel(std::string name, LaserAltimeterConfig config, std::set<FlightPhase> phases,
                       Rng rng)
-      : name_(std::move(name)),
-        alt_(config, rng),
-        phases_(std::move(phases)),
-        period_(SimTime::PeriodOfRate(config.rate_hz)) {}
-  std::string name() const override { return name_; }
-  SimTime period() const override { return period_; }
-  bool RunsInPhase(FlightPhase phase) const override { return phases_.count(phase) > 0; }
+      : PhasedModel(std::move(name), config.rate_hz, std::move(phases)), alt_(config, rng) {}
   void Update(SimTime t, const KinematicState& truth, const ModelContext& ctx) override {
     if (ctx.ray_caster == nullptr || ctx.terrain == nullptr) return;
     BodyMotion m;
@@ -221,15 +227,12 @@ class LaserAltimeterModel final : public ScheduledModel {
       }
       csv += "\n";
     }
-    WriteFileAtomically(out_dir / "sensors" / (name_ + ".csv"), csv);
+    WriteFileAtomically(out_dir / "sensors" / (model_name() + ".csv"), csv);
   }
   long samples() const override { return static_cast<long>(samples_.size()); }
 
  private:
-  std::string name_;
   LaserAltimeter alt_;
-  std::set<FlightPhase> phases_;
-  SimTime period_;
   std::vector<LaserAltimeterSample> samples_;
   std::vector<double> truth_height_;
 };
