@@ -16,6 +16,7 @@ set(TRNSIM_ENV_TERRAIN_SOURCES
   dem.cpp
   procedural.cpp
   terrain_stack.cpp
+  onboard_map.cpp
 )
 # --- sun ---
 set(TRNSIM_ENV_SUN_SOURCES

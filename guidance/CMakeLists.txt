@@ -3,4 +3,4 @@ trnsim_add_library(guidance
   descent_guidance.cpp
   phase.cpp
 )
-target_link_libraries(trnsim_guidance PUBLIC trnsim::env trnsim::core)
+target_link_libraries(trnsim_guidance PUBLIC trnsim::env trnsim::core PRIVATE fmt::fmt)

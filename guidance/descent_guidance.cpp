@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include <fmt/format.h>
+
 namespace trnsim {
 
 DescentGuidanceConfig LoadDescentGuidanceConfig(const ConfigNode& node) {
@@ -30,12 +32,14 @@ DescentGuidanceConfig LoadDescentGuidanceConfig(const ConfigNode& node) {
     v.Read("start_height_m", &d.start_height_m);
     v.Read("deceleration_mps2", &d.deceleration_mps2);
     v.Read("touchdown_speed_mps", &d.touchdown_speed_mps);
+    v.Read("cutoff_height_m", &d.cutoff_height_m);
     v.Read("velocity_gain_per_s", &d.velocity_gain_per_s);
     v.Read("horizontal_bandwidth_radps", &d.horizontal_bandwidth_radps);
     v.Read("horizontal_damping", &d.horizontal_damping);
     v.CheckRange("start_height_m", d.start_height_m, 1.0, 5000.0);
     v.CheckRange("deceleration_mps2", d.deceleration_mps2, 0.0, 10.0, true);
     v.CheckRange("touchdown_speed_mps", d.touchdown_speed_mps, 0.0, 10.0, true);
+    v.CheckRange("cutoff_height_m", d.cutoff_height_m, -10.0, 10.0);
     v.CheckRange("velocity_gain_per_s", d.velocity_gain_per_s, 0.0, 100.0, true);
     v.CheckRange("horizontal_bandwidth_radps", d.horizontal_bandwidth_radps, 0.0, 100.0, true);
     v.CheckRange("horizontal_damping", d.horizontal_damping, 0.0, 10.0, true);
@@ -149,8 +153,8 @@ GuidanceCommand DescentGuidance::CalcCommand(const NavEstimate& nav) {
           -std::sqrt(d.touchdown_speed_mps * d.touchdown_speed_mps + 2.0 * d.deceleration_mps2 * h);
       const double w = d.horizontal_bandwidth_radps;
       Eigen::Vector3d a;
-      a.x() = -w * w * r.x() - 2.0 * d.horizontal_damping * w * v.x();
-      a.y() = -w * w * r.y() - 2.0 * d.horizontal_damping * w * v.y();
+      a.x() = -w * w * (r.x() - site_en_L_.x()) - 2.0 * d.horizontal_damping * w * v.x();
+      a.y() = -w * w * (r.y() - site_en_L_.y()) - 2.0 * d.horizontal_damping * w * v.y();
       a.z() = d.deceleration_mps2 + d.velocity_gain_per_s * (v_ref - v.z());
       return ThrustFor(a, nav, nan);
     }
@@ -163,6 +167,114 @@ GuidanceCommand DescentGuidance::CalcCommand(const NavEstimate& nav) {
   off.throttle = 0.0;
   off.tgo_s = nan;
   return off;
+}
+
+double DescentGuidance::CalcPhaseEndFunction(FlightPhase phase, const NavEstimate& nav) const {
+  switch (phase) {
+    case FlightPhase::kBraking:
+      return CalcHeightAboveSite(nav.p_MB_M) - config_.approach.gate_height_m;
+    case FlightPhase::kApproach:
+      return CalcHeightAboveSite(nav.p_MB_M) - config_.vertical_descent.start_height_m;
+    case FlightPhase::kVerticalDescent:
+      return CalcHeightAboveSite(nav.p_MB_M) - config_.vertical_descent.cutoff_height_m;
+    default:
+      return std::numeric_limits<double>::quiet_NaN();
+  }
+}
+
+std::string RetargetResult::BriefReport() const {
+  return fmt::format(
+      "site ({:.1f} E, {:.1f} N) m: {}; delta-V {:.1f} of {:.1f} m/s, propellant {:.0f} of {:.0f} "
+      "kg, peak throttle demand {:.3f}{}",
+      site_en_L.x(), site_en_L.y(), accepted ? "accepted" : "rejected", delta_v_required_mps,
+      delta_v_available_mps, propellant_required_kg, propellant_available_kg, peak_throttle_demand,
+      reason.empty() ? "" : " (" + reason + ")");
+}
+
+RetargetResult DescentGuidance::Retarget(const Eigen::Vector2d& site_en_L, double site_height_m,
+                                         const NavEstimate& nav) {
+  RetargetResult res;
+  res.site_en_L = site_en_L;
+  res.site_height_m = site_height_m;
+  if (phase_ != FlightPhase::kBraking && phase_ != FlightPhase::kApproach) {
+    res.reason = "a divert is flown only in the braking and approach phases";
+    return res;
+  }
+  if (!std::isfinite(site_height_m) || !site_en_L.allFinite()) {
+    res.reason = "the site or its height is not finite";
+    return res;
+  }
+  const bool braking = phase_ == FlightPhase::kBraking;
+  const double duration = braking ? config_.braking_duration_s : config_.approach.duration_s;
+  const double tgo = duration - (nav.t_s - phase_start_s_);
+  if (frozen_ || !(tgo > config_.freeze_tgo_s)) {
+    res.reason = fmt::format("too late: time-to-go {:.1f} s is below freeze_tgo_s", tgo);
+    return res;
+  }
+  const VerticalDescentDesign& vd = config_.vertical_descent;
+  const Eigen::Vector3d shift(site_en_L.x() - site_en_L_.x(), site_en_L.y() - site_en_L_.y(),
+                              site_height_m - site_height_m_);
+  PhaseTarget approach = approach_target_;
+  approach.p_L += shift;
+  PhaseTarget braking_target = braking_target_;
+  braking_target.p_L += shift;
+
+  // Delta-V of the rest of the phase: the plan's thrust acceleration over the
+  // time-to-go (Simpson's rule, apparent gravity held at the vehicle); in
+  // braking, the approach is added from the shifted gate with its design
+  // acceleration (a straight-line flight of constant total acceleration).
+  const Eigen::Matrix3d& R_ML = L_.R_ML();
+  const Eigen::Vector3d g_L = R_ML.transpose() * CalcApparentGravity(nav.p_MB_M, nav.v_MB_M);
+  const Eigen::Vector3d r = L_.ToL(nav.p_MB_M);
+  const Eigen::Vector3d v = R_ML.transpose() * nav.v_MB_M;
+  const QuadraticPlan plan = CalcQuadraticPlan(r, v, braking ? braking_target : approach, tgo);
+  constexpr int kIntervals = 40;  // even, for Simpson's rule
+  double dv = 0.0;
+  double peak_accel = 0.0;
+  for (int i = 0; i <= kIntervals; ++i) {
+    const double tau = tgo * i / kIntervals;
+    const double a = (plan.At(tau) - g_L).norm();
+    peak_accel = std::max(peak_accel, a);
+    const double w = (i == 0 || i == kIntervals) ? 1.0 : (i % 2 == 1 ? 4.0 : 2.0);
+    dv += w * a;
+  }
+  dv *= tgo / (3.0 * kIntervals);
+  if (braking) dv += (approach.a_L - g_L).norm() * config_.approach.duration_s;
+  const double v0 = std::sqrt(vd.touchdown_speed_mps * vd.touchdown_speed_mps +
+                              2.0 * vd.deceleration_mps2 * vd.start_height_m);
+  const double t_vd =
+      vd.deceleration_mps2 > 0 ? (v0 - vd.touchdown_speed_mps) / vd.deceleration_mps2 : 0.0;
+  dv += (g_L.norm() + vd.deceleration_mps2) * t_vd;
+  res.delta_v_required_mps = dv;
+  res.peak_throttle_demand = peak_accel * nav.mass_kg / limits_.rated_thrust_n;
+  const double inf = std::numeric_limits<double>::infinity();
+  if (limits_.dry_mass_kg > 0 && limits_.exhaust_velocity_mps > 0) {
+    res.delta_v_available_mps =
+        nav.mass_kg > limits_.dry_mass_kg
+            ? limits_.exhaust_velocity_mps * std::log(nav.mass_kg / limits_.dry_mass_kg)
+            : 0.0;
+    res.propellant_available_kg = std::max(nav.mass_kg - limits_.dry_mass_kg, 0.0);
+    res.propellant_required_kg =
+        nav.mass_kg * (1.0 - std::exp(-dv / limits_.exhaust_velocity_mps));
+  } else {
+    res.delta_v_available_mps = inf;
+    res.propellant_available_kg = inf;
+    res.propellant_required_kg = 0.0;
+  }
+  if (res.delta_v_required_mps > res.delta_v_available_mps) {
+    res.reason = "not enough delta-V";
+    return res;
+  }
+  if (res.peak_throttle_demand > limits_.throttle_max) {
+    res.reason = "the new plan needs more thrust than the engine has";
+    return res;
+  }
+  res.accepted = true;
+  approach_target_ = approach;
+  braking_target_ = braking_target;
+  site_en_L_ = site_en_L;
+  site_height_m_ = site_height_m;
+  return res;
 }
 
 }  // namespace trnsim

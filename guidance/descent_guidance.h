@@ -42,9 +42,9 @@
 #include <string>
 
 #include "core/config.h"
+#include "core/nav_estimate.h"
 #include "env/gravity.h"
 #include "env/moon.h"
-#include "guidance/nav_estimate.h"
 #include "guidance/phase.h"
 
 namespace trnsim {
@@ -60,6 +60,10 @@ struct VerticalDescentDesign {
   double start_height_m = 97.0;
   double deceleration_mps2 = 0.1;
   double touchdown_speed_mps = 0.8;
+  /// The engine is cut when the estimated height above the site falls
+  /// through this value (touchdown detection); the truth touchdown ends the
+  /// dynamics in any case.
+  double cutoff_height_m = 0.0;
   double velocity_gain_per_s = 0.5;
   double horizontal_bandwidth_radps = 0.4;
   double horizontal_damping = 1.0;
@@ -84,6 +88,10 @@ struct ThrustLimits {
   double rated_thrust_n = 0.0;  ///< at throttle 1
   double throttle_min = 0.1;
   double throttle_max = 1.0;
+  /// For the reachability of a divert (Retarget): the mass with empty tanks
+  /// and the exhaust velocity Isp g0. Zero: not known, a divert is not checked.
+  double dry_mass_kg = 0.0;
+  double exhaust_velocity_mps = 0.0;
 };
 
 /// A target state of a phase, in L.
@@ -98,6 +106,21 @@ struct GuidanceCommand {
   double throttle = 0.0;                                    ///< 0 (engine off) or within the limits
   double throttle_demand = 0.0;                             ///< before limiting (diagnostic)
   double tgo_s = 0.0;  ///< time-to-go of the phase (NaN where none)
+};
+
+/// The outcome of a request to land elsewhere (DescentGuidance::Retarget).
+/// The new site is applied only when it is reachable.
+struct RetargetResult {
+  bool accepted = false;
+  std::string reason;                   ///< why not, when not accepted
+  Eigen::Vector2d site_en_L = Eigen::Vector2d::Zero();  ///< requested site, East/North in L [m]
+  double site_height_m = 0.0;           ///< its terrain height (onboard map)
+  double delta_v_required_mps = 0.0;    ///< rest of the approach plus the vertical descent
+  double delta_v_available_mps = 0.0;   ///< ve ln(m / m_dry)
+  double propellant_required_kg = 0.0;
+  double propellant_available_kg = 0.0;
+  double peak_throttle_demand = 0.0;    ///< of the new approach plan
+  std::string BriefReport() const;
 };
 
 /// Coefficients of the quadratic acceleration plan (per axis) reaching the
@@ -121,11 +144,31 @@ class DescentGuidance {
   /// The command for the current phase (zero throttle in coast phases).
   GuidanceCommand CalcCommand(const NavEstimate& nav);
 
+  /// Moves the landing site to site_en_L (East/North in L, metres from the
+  /// original site; terrain height site_height_m from the onboard map) during
+  /// braking or approach. Checks that the rest of the descent to the new site
+  /// fits in the remaining delta-V and propellant, and within the throttle
+  /// limits, by integrating the new quadratic plan over the remaining
+  /// time-to-go (thrust acceleration |a_plan - g|, the apparent gravity held at
+  /// the vehicle) plus the vertical descent's (g + a_vd) T_vd; applies the new
+  /// targets only when it does. Not accepted in other phases or once the plan
+  /// is frozen (time-to-go below freeze_tgo_s).
+  RetargetResult Retarget(const Eigen::Vector2d& site_en_L, double site_height_m,
+                          const NavEstimate& nav);
+
+  /// The onboard decision that ends `phase`, as a function of the estimate:
+  /// it falls through zero (descending) at the approach gate (braking), at the
+  /// vertical-descent start (approach) and at the engine cut-off height above
+  /// the site (vertical descent). NaN for other phases.
+  double CalcPhaseEndFunction(FlightPhase phase, const NavEstimate& nav) const;
+
   FlightPhase phase() const { return phase_; }
   const PhaseTarget& braking_target() const { return braking_target_; }
   const PhaseTarget& approach_target() const { return approach_target_; }
   const LandingFrame& landing_frame() const { return L_; }
   double site_height_m() const { return site_height_m_; }
+  /// The landing site, East/North in L (zero unless retargeted).
+  const Eigen::Vector2d& site_en_L() const { return site_en_L_; }
   const DescentGuidanceConfig& config() const { return config_; }
   /// Height above the site (geodetic altitude minus the site's terrain height).
   double CalcHeightAboveSite(const Eigen::Vector3d& p_MB_M) const;
@@ -140,6 +183,7 @@ class DescentGuidance {
   DescentGuidanceConfig config_;
   LandingFrame L_;
   double site_height_m_;
+  Eigen::Vector2d site_en_L_ = Eigen::Vector2d::Zero();
   const GravityModel& gravity_;
   ThrustLimits limits_;
   PhaseTarget braking_target_;

@@ -2,6 +2,7 @@
 # targeter, scenario runner and recorder.
 trnsim_add_library(sim
   flight.cpp
+  flight_software.cpp
   integrator.cpp
   run.cpp
   scenario.cpp
@@ -11,7 +12,7 @@ trnsim_add_library(sim
   vehicle.cpp
 )
 target_link_libraries(trnsim_sim
-  PUBLIC trnsim::guidance trnsim::sensors trnsim::render trnsim::env trnsim::core
+  PUBLIC trnsim::guidance trnsim::nav trnsim::sensors trnsim::render trnsim::env trnsim::core
   PRIVATE nlohmann_json::nlohmann_json)
 # --- camera (camera area): the camera as a scheduled model ---
 target_sources(trnsim_sim PRIVATE camera_model.cpp)

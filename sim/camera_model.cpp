@@ -21,7 +21,8 @@ namespace {
 class CameraModel final : public ScheduledModel {
  public:
   CameraModel(std::string name, CameraConfig config, std::set<FlightPhase> phases,
-              double max_height_m, double sun_az_rad, double sun_el_rad, Rng rng)
+              double max_height_m, double sun_az_rad, double sun_el_rad,
+              std::filesystem::path out_dir, Rng rng)
       : name_(std::move(name)),
         config_(std::move(config)),
         phases_(std::move(phases)),
@@ -29,16 +30,18 @@ class CameraModel final : public ScheduledModel {
         sun_az_rad_(sun_az_rad),
         sun_el_rad_(sun_el_rad),
         rng_(rng),
-        period_(SimTime::PeriodOfRate(config_.rate_hz)) {}
+        period_(SimTime::PeriodOfRate(config_.rate_hz)),
+        out_dir_(std::move(out_dir)) {}
 
   std::string name() const override { return name_; }
   SimTime period() const override { return period_; }
   bool RunsInPhase(FlightPhase phase) const override { return phases_.count(phase) > 0; }
 
-  void Update(SimTime t, const KinematicState& truth, const ModelContext& ctx) override {
-    if (ctx.terrain == nullptr || ctx.landing_frame == nullptr) return;
+  std::vector<Measurement> Update(SimTime t, const KinematicState& truth,
+                                  const TruthExtras& /*extras*/, const ModelContext& ctx) override {
+    if (ctx.terrain == nullptr || ctx.landing_frame == nullptr) return {};
     const double h = ctx.terrain->CalcHeightAboveTerrain(truth.p_MB_M);
-    if (!(h <= max_height_m_)) return;
+    if (!(h <= max_height_m_)) return {};
     const Ellipsoid& e = ctx.landing_frame->ellipsoid();
     const Geodetic g = e.CalcGeodetic(truth.p_MB_M);
     EnsureCamera(*ctx.terrain, g, std::max(h, 1.0));
@@ -49,32 +52,42 @@ class CameraModel final : public ScheduledModel {
     const Pose X_MC = local.X_ML() * MakeViewPoseInL(p_local, rpy[0], rpy[1], rpy[2]);
     const Eigen::Vector3d to_sun_M =
         CalcSunDirectionFromAzEl(*ctx.landing_frame, sun_az_rad_, sun_el_rad_);
-    frames_.push_back(camera_->CalcFrame(X_MC, to_sun_M, t, &rng_));
-    ++frames_taken_;
-    if (!frames_.back().valid) {
-      spdlog::debug("{}: frame at t = {:.3f} s flagged: {}", name_, t.seconds(),
-                    frames_.back().flag);
+    const CameraFrame f = camera_->CalcFrame(X_MC, to_sun_M, t, &rng_);
+    const int k = static_cast<int>(frames_taken_++);
+    if (!f.valid) {
+      spdlog::debug("{}: frame at t = {:.3f} s flagged: {}", name_, t.seconds(), f.flag);
     }
-  }
-
-  void Finish(const std::filesystem::path& out_dir) override {
-    if (out_dir.empty() || camera_ == nullptr) return;
-    std::string index = "t_s,valid,flag,valid_pixels,lit_pixels,image\n";
-    for (size_t k = 0; k < frames_.size(); ++k) {
-      const CameraFrame& f = frames_[k];
-      const CameraFramePaths paths =
-          SequenceFramePaths(out_dir / "images", name_, static_cast<int>(k), f.bits);
+    // Streamed: the frame is written now (each file atomically) and released.
+    std::string image;
+    if (!out_dir_.empty()) {
+      const CameraFramePaths paths = SequenceFramePaths(out_dir_ / "images", name_, k, f.bits);
       if (f.valid) {
         WriteCameraFrame(*camera_, f, paths);
+        image = paths.image.filename().string();
       } else {
         WriteFileAtomically(paths.sidecar, camera_->CalcSidecarJson(f));  // no image
       }
-      index +=
-          fmt::format("{:.6f},{},\"{}\",{},{},{}\n", f.t.seconds(), f.valid ? 1 : 0, f.flag,
-                      f.valid_pixels, f.lit_pixels, f.valid ? paths.image.filename().string() : "");
+      if (!index_) {
+        index_ = std::make_unique<AtomicOutputFile>(out_dir_ / "sensors" / (name_ + ".csv"));
+        index_->stream() << "t_s,valid,flag,valid_pixels,lit_pixels,image\n";
+      }
+      index_->stream() << fmt::format("{:.6f},{},\"{}\",{},{},{}\n", f.t.seconds(),
+                                      f.valid ? 1 : 0, f.flag, f.valid_pixels, f.lit_pixels,
+                                      image);
     }
-    WriteFileAtomically(out_dir / "sensors" / (name_ + ".csv"), index);
-    frames_.clear();
+    FrameMeasurement m;
+    m.sensor = name_;
+    m.t = t;
+    m.valid = f.valid;
+    m.product = image.empty() ? std::string() : (std::filesystem::path("images") / image).string();
+    m.valid_pixels = f.valid_pixels;
+    m.R_MS = X_MC.linear();
+    m.p_BS_B = config_.mounting.p_BC_B;
+    return {m};
+  }
+
+  void Finish() override {
+    if (index_) index_->Commit();
   }
 
   long samples() const override { return frames_taken_; }
@@ -96,7 +109,7 @@ class CameraModel final : public ScheduledModel {
     mesh_frame_ = std::make_unique<LandingFrame>(g.lat_rad, g.lon_rad);
     CameraConfig c = config_;
     c.mesh.finest_spacing_m = spacing;
-    // Keep the frames already taken (they own their pixels); a new renderer and camera.
+    // A new renderer and camera (the frames taken are already written).
     camera_ = std::make_unique<Camera>(
         c, MakeCameraRenderer(c, terrain, *mesh_frame_, nullptr, nullptr), terrain, *mesh_frame_);
     mesh_height_m_ = h;
@@ -120,7 +133,8 @@ class CameraModel final : public ScheduledModel {
   double mesh_spacing_m_ = 0.0;
   int mesh_builds_ = 0;
   long frames_taken_ = 0;
-  std::vector<CameraFrame> frames_;
+  std::filesystem::path out_dir_;
+  std::unique_ptr<AtomicOutputFile> index_;
 };
 
 }  // namespace
@@ -157,7 +171,7 @@ void RegisterCameraModel(ScheduledModelRegistry* registry) {
                        cfg.Finish();
                        return std::make_unique<CameraModel>(name, std::move(camera),
                                                             std::move(phases), max_height_m, az, el,
-                                                            ctx.streams->Stream(name));
+                                                            ctx.out_dir, ctx.streams->Stream(name));
                      });
 }
 

@@ -1,37 +1,48 @@
 #pragma once
 // One simulated flight from the initial orbit to touchdown: 3DOF dynamics in
-// the rotating Moon-fixed frame M, the phase sequencer and the multi-rate
-// scheduler (the "flight software interface" of DESIGN.md).
+// the rotating Moon-fixed frame M (truth), the flight software that flies it
+// (sim/flight_software.h: navigation estimate, onboard decisions, guidance),
+// the phase sequencer and the multi-rate scheduler (the "flight software
+// interface" of DESIGN.md).
 //
 // Dynamics (in M, rotating at w = [0, 0, 2.661699e-6] rad/s about +z):
 //   dp/dt = v
 //   dv/dt = g(p) + (T / m) u - 2 w x v - w x (w x p)     (gravity, thrust, Coriolis, centrifugal)
 //   dm/dt = -T / (Isp g0)
 //   d(dV)/dt = T / m                                      (accumulated thrust delta-V)
-// with the thrust T and its unit direction u held constant between guidance
-// updates (zero-order hold). Integration: adaptive Dormand-Prince RK45
-// (sim/integrator.h); segments end exactly at the scheduler's ticks; events
-// are roots of the state (never a step past a threshold):
+// with the thrust T and its unit direction u held constant between
+// flight-software steps (zero-order hold). Integration: adaptive
+// Dormand-Prince RK45 (sim/integrator.h); segments end exactly at the
+// scheduler's ticks.
+//
+// Truth events (roots of the truth state; they end the dynamics or a burn):
 //   deorbit (a time), deorbit_cutoff (finite burn: accumulated dV reached),
-//   pdi (altitude descending through pdi_altitude_m), approach (height above
-//   the site descending through the gate height), vertical_descent (height
-//   above the site through the vertical-descent start height), touchdown
-//   (height above terrain through 0), propellant_depleted (mass down to the
-//   dry mass), plus periapsis (radial velocity through 0, ends the descent
-//   coast when PDI never came: outcome "no_pdi").
-// Scheduling: guidance runs at guidance.rate_hz in the powered phases;
-// scheduled models (sim/scheduler.h) at their own periods; the trajectory is
-// recorded at output_rate_hz (from the dense output in the coast phases, so
-// that coasts keep their long steps) and at every event. All tick times are
-// integer microseconds (SimTime) since the epoch.
+//   pdi (altitude descending through pdi_altitude_m), touchdown (height above
+//   the truth terrain through 0), impact, propellant_depleted (mass down to
+//   the dry mass), periapsis (radial velocity through 0: outcome "no_pdi").
+// Onboard decisions (taken on the navigation estimate, with the onboard map's
+// site height): approach (estimated height above the site through the gate
+// height), vertical_descent (through the vertical-descent start height) and
+// the engine cut-off at touchdown detection (through cutoff_height_m). With a
+// continuous navigation source (perfect navigation) the gates are located by
+// root finding on the estimate; otherwise they are checked at each
+// flight-software step.
+// Scheduling: the flight-software step runs at guidance.rate_hz in the powered
+// phases; tick-sampled models (sim/scheduler.h) at their own periods, before
+// the step when both fall on the same tick; dense-output models (the IMU) and
+// the trajectory record (output_rate_hz) from the integrator's dense output,
+// so they never cut the steps; plus a record at every event. All tick times
+// are integer microseconds (SimTime) since the epoch.
 
 #include <Eigen/Core>
 
 #include <functional>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "env/gravity.h"
@@ -39,6 +50,7 @@
 #include "env/terrain.h"
 #include "guidance/descent_guidance.h"
 #include "guidance/phase.h"
+#include "nav/nav_source.h"
 #include "render/ray_caster.h"
 #include "sim/integrator.h"
 #include "sim/scheduler.h"
@@ -161,6 +173,12 @@ struct FlightResult {
   /// Throttle the braking guidance demands at PDI (also when the flight
   /// stops after the descent coast).
   double pdi_throttle_demand = std::numeric_limits<double>::quiet_NaN();
+  /// Diverts requested of guidance (accepted or not).
+  std::vector<RetargetResult> diverts;
+  /// Time the engine was cut at touchdown detection (NaN: not before touchdown).
+  double engine_cutoff_time_s = std::numeric_limits<double>::quiet_NaN();
+  /// Measurements delivered to the flight software.
+  long measurements_delivered = 0;
   /// State right after the de-orbit burn (cut-off for a finite burn).
   FlightSample post_deorbit;
   FlightSample final_state;
@@ -177,10 +195,22 @@ struct FlightWorld {
   const GravityModel* gravity = nullptr;           ///< truth gravity
   const GravityModel* guidance_gravity = nullptr;  ///< onboard model (often the same)
   const TerrainSource* terrain = nullptr;          ///< truth terrain (touchdown, height)
+  /// The flight software's map (site and divert heights); null: the truth
+  /// terrain (tests and the targeter, which plans on the same map).
+  const TerrainSource* onboard_map = nullptr;
   const RayCaster* ray_caster = nullptr;  ///< for scheduled models (may be null without models)
   const LandingFrame* landing_frame = nullptr;
-  double site_height_m = 0.0;  ///< terrain height of the site
+  double site_height_m = 0.0;  ///< terrain height of the site, from the onboard map
   const VehicleConfig* vehicle = nullptr;
+};
+
+/// A scripted request to land elsewhere (the stand-in for a hazard-avoidance
+/// divert): when the estimated height above the site first falls through
+/// at_height_m in the braking or approach phase, the flight software asks
+/// guidance to retarget to site_en_L (East/North in L).
+struct DivertRequest {
+  double at_height_m = 500.0;
+  Eigen::Vector2d site_en_L = Eigen::Vector2d::Zero();
 };
 
 /// The right-hand side of the 3DOF equations above for thrust thrust_n [N]
@@ -203,6 +233,22 @@ class FlightSimulator {
   void set_recorder(std::function<void(const FlightSample&)> recorder) {
     recorder_ = std::move(recorder);
   }
+  /// The navigation source the flight software flies on (not owned; must
+  /// outlive Fly()). Null (the default): perfect navigation, a copy of truth.
+  void set_nav_source(NavSource* nav) { nav_ = nav; }
+  /// Called with every estimate the flight software computes (t ascending),
+  /// with the truth state at the same time for the recorder's error columns.
+  void set_estimate_recorder(
+      std::function<void(const NavEstimate&, const SimState& truth, FlightPhase)> recorder) {
+    estimate_recorder_ = std::move(recorder);
+  }
+  /// Flies perfect navigation with a constant knowledge error (estimate minus
+  /// truth, in M): sim/perfect_nav.h. Ignored when a nav source is set.
+  void set_nav_error(const Eigen::Vector3d& dp_M, const Eigen::Vector3d& dv_M) {
+    nav_error_ = std::make_pair(dp_M, dv_M);
+  }
+  /// A scripted divert (none by default).
+  void set_divert(const DivertRequest& divert) { divert_ = divert; }
   /// Called about every `period_s` of wall time with the sim time (progress line).
   void set_progress(std::function<void(double t_s, FlightPhase phase)> progress) {
     progress_ = std::move(progress);
@@ -224,6 +270,10 @@ class FlightSimulator {
   FlightOptions options_;
   SimState y0_;
   std::vector<ScheduledModel*> models_;
+  NavSource* nav_ = nullptr;
+  std::optional<std::pair<Eigen::Vector3d, Eigen::Vector3d>> nav_error_;
+  std::optional<DivertRequest> divert_;
+  std::function<void(const NavEstimate&, const SimState&, FlightPhase)> estimate_recorder_;
   std::function<void(const FlightSample&)> recorder_;
   std::function<void(double, FlightPhase)> progress_;
 };

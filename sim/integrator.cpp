@@ -82,6 +82,14 @@ SimState DormandPrince45::DenseOutput(const SimState& y0, const Step& s, double 
 IntegrationResult DormandPrince45::Integrate(const Derivative& f, double t0, const SimState& y0,
                                              double t_end, const std::vector<EventFunction>& events,
                                              DenseSampler* sampler) {
+  std::vector<DenseSampler*> samplers;
+  if (sampler) samplers.push_back(sampler);
+  return Integrate(f, t0, y0, t_end, events, samplers);
+}
+
+IntegrationResult DormandPrince45::Integrate(const Derivative& f, double t0, const SimState& y0,
+                                             double t_end, const std::vector<EventFunction>& events,
+                                             const std::vector<DenseSampler*>& samplers) {
   IntegrationResult r;
   r.t = t0;
   r.y = y0;
@@ -154,7 +162,8 @@ IntegrationResult DormandPrince45::Integrate(const Derivative& f, double t0, con
         t_fire = tr;
       }
     }
-    if (sampler && sampler->emit) {
+    for (DenseSampler* sampler : samplers) {
+      if (!sampler || !sampler->emit) continue;
       const double t_stop = fired >= 0 ? t_fire : t1;
       while (static_cast<double>(sampler->next_us) * 1e-6 <= t_stop) {
         const double ts = static_cast<double>(sampler->next_us) * 1e-6;

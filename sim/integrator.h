@@ -89,6 +89,10 @@ class DormandPrince45 {
   IntegrationResult Integrate(const Derivative& f, double t0, const SimState& y0, double t_end,
                               const std::vector<EventFunction>& events = {},
                               DenseSampler* sampler = nullptr);
+  /// The same with several dense-output grids (each emits in time order).
+  IntegrationResult Integrate(const Derivative& f, double t0, const SimState& y0, double t_end,
+                              const std::vector<EventFunction>& events,
+                              const std::vector<DenseSampler*>& samplers);
 
   const Rk45Options& options() const { return options_; }
   /// Step size to try next.

@@ -49,7 +49,7 @@ class FlashLidarModel final : public ScheduledModel {
  public:
   FlashLidarModel(std::string name, FlashLidarConfig config, std::set<FlightPhase> phases,
                   double max_height_m, int max_frames, bool nadir, std::vector<double> times_s,
-                  std::filesystem::path output_dir, Rng rng)
+                  std::filesystem::path output_dir, const std::filesystem::path& out_dir, Rng rng)
       : name_(std::move(name)),
         lidar_(config, rng),
         phases_(std::move(phases)),
@@ -59,7 +59,13 @@ class FlashLidarModel final : public ScheduledModel {
         times_s_(std::move(times_s)),
         output_dir_(std::move(output_dir)),
         period_(times_s_.empty() ? SimTime::PeriodOfRate(config.rate_hz)
-                                 : SimTime::FromMicroseconds(100000)) {}
+                                 : SimTime::FromMicroseconds(100000)),
+        out_dir_(out_dir) {
+    if (!out_dir_.empty()) {
+      index_ = std::make_unique<AtomicOutputFile>(out_dir_ / "sensors" / (name_ + ".csv"));
+      index_->stream() << "frame,t_s,valid_pixels,height_m,folder\n";
+    }
+  }
 
   std::string name() const override { return name_; }
   SimTime period() const override { return period_; }
@@ -67,57 +73,63 @@ class FlashLidarModel final : public ScheduledModel {
     return !times_s_.empty() || phases_.count(phase) > 0;
   }
   bool IsActive(FlightPhase phase, const KinematicState& truth) const override {
-    if (static_cast<int>(frames_.size()) >= max_frames_) return false;
+    if (frames_ >= max_frames_) return false;
     if (!times_s_.empty())
       return next_time_ < times_s_.size() && truth.t.seconds() >= times_s_[next_time_] - 1e-9;
     return phases_.count(phase) > 0;
   }
-  void Update(SimTime t, const KinematicState& truth, const ModelContext& ctx) override {
-    if (ctx.ray_caster == nullptr || ctx.terrain == nullptr) return;
+  std::vector<Measurement> Update(SimTime t, const KinematicState& truth,
+                                  const TruthExtras& /*extras*/, const ModelContext& ctx) override {
+    if (ctx.ray_caster == nullptr || ctx.terrain == nullptr) return {};
     if (!times_s_.empty()) {
-      if (next_time_ >= times_s_.size() || t.seconds() < times_s_[next_time_] - 1e-9) return;
+      if (next_time_ >= times_s_.size() || t.seconds() < times_s_[next_time_] - 1e-9) return {};
       while (next_time_ < times_s_.size() && t.seconds() >= times_s_[next_time_] - 1e-9)
         ++next_time_;
     } else {
       const double h = ctx.terrain->CalcHeightAboveTerrain(truth.p_MB_M);
-      if (!(h <= max_height_m_)) return;
+      if (!(h <= max_height_m_)) return {};
     }
     KinematicState k = truth;
     k.t = t;
-    Frame f;
-    f.height_m = ctx.terrain->CalcHeightAboveTerrain(truth.p_MB_M);
+    const double height_m = ctx.terrain->CalcHeightAboveTerrain(truth.p_MB_M);
+    FlashLidarFrame frame;
     if (nadir_) {
-      f.frame = lidar_.CalcFrameAt(NadirX_MS(k, lidar_.config().mounting), t, *ctx.ray_caster);
+      frame = lidar_.CalcFrameAt(NadirX_MS(k, lidar_.config().mounting), t, *ctx.ray_caster);
     } else {
       BodyMotion m;
       m.truth = k;
-      f.frame = lidar_.CalcFrame(m, *ctx.ray_caster);
+      frame = lidar_.CalcFrame(m, *ctx.ray_caster);
     }
-    spdlog::debug("{}: frame {} at t = {:.3f} s, {} returns", name_, frames_.size(), t.seconds(),
-                  f.frame.valid_count());
-    frames_.push_back(std::move(f));
-  }
-  void Finish(const std::filesystem::path& out_dir) override {
-    if (out_dir.empty()) return;
-    std::string index = "frame,t_s,valid_pixels,height_m,folder\n";
-    for (size_t k = 0; k < frames_.size(); ++k) {
-      const std::string folder = fmt::format("frame_{:04d}", k);
-      WriteFlashLidarFrame(out_dir / output_dir_ / folder, frames_[k].frame, lidar_);
-      index += fmt::format("{},{},{},{},{}\n", k, Num(frames_[k].frame.t.seconds()),
-                           frames_[k].frame.valid_count(), Num(frames_[k].height_m),
-                           (output_dir_ / folder).string());
+    const int index = frames_++;
+    spdlog::debug("{}: frame {} at t = {:.3f} s, {} returns", name_, index, t.seconds(),
+                  frame.valid_count());
+    // Streamed: the frame is written now and its pixels released.
+    const std::string folder = fmt::format("frame_{:04d}", index);
+    if (index_) {
+      WriteFlashLidarFrame(out_dir_ / output_dir_ / folder, frame, lidar_);
+      index_->stream() << fmt::format("{},{},{},{},{}\n", index, Num(frame.t.seconds()),
+                                      frame.valid_count(), Num(height_m),
+                                      (output_dir_ / folder).string());
     }
-    WriteFileAtomically(out_dir / "sensors" / (name_ + ".csv"), index);
-    spdlog::info("{}: {} flash-LIDAR frames in {}", name_, frames_.size(),
-                 (out_dir / output_dir_).string());
+    FrameMeasurement m;
+    m.sensor = name_;
+    m.t = t;
+    m.valid = frame.valid_count() > 0;
+    m.product = (output_dir_ / folder).string();
+    m.valid_pixels = frame.valid_count();
+    m.R_MS = frame.X_MS.linear();
+    m.p_BS_B = lidar_.config().mounting.p_BS_B;
+    return {m};
   }
-  long samples() const override { return static_cast<long>(frames_.size()); }
+  void Finish() override {
+    if (!index_) return;
+    index_->Commit();
+    spdlog::info("{}: {} flash-LIDAR frames in {}", name_, frames_,
+                 (out_dir_ / output_dir_).string());
+  }
+  long samples() const override { return frames_; }
 
  private:
-  struct Frame {
-    FlashLidarFrame frame;
-    double height_m = 0.0;
-  };
   std::string name_;
   FlashLidar lidar_;
   std::set<FlightPhase> phases_;
@@ -128,44 +140,59 @@ class FlashLidarModel final : public ScheduledModel {
   size_t next_time_ = 0;
   std::filesystem::path output_dir_;
   SimTime period_;
-  std::vector<Frame> frames_;
+  std::filesystem::path out_dir_;
+  std::unique_ptr<AtomicOutputFile> index_;
+  int frames_ = 0;
 };
 
 // Name, period and phase set of a model that runs at a fixed rate in the
-// phases its scenario block lists.
+// phases its scenario block lists, and its log sensors/<name>.csv, streamed
+// row by row and committed at the end.
 class PhasedModel : public ScheduledModel {
  public:
-  PhasedModel(std::string name, double rate_hz, std::set<FlightPhase> phases)
-      : name_(std::move(name)),
-        phases_(std::move(phases)),
-        period_(SimTime::PeriodOfRate(rate_hz)) {}
+  PhasedModel(std::string name, double rate_hz, std::set<FlightPhase> phases,
+              const std::filesystem::path& out_dir)
+      : name_(std::move(name)), phases_(std::move(phases)), period_(SimTime::PeriodOfRate(rate_hz)) {
+    if (!out_dir.empty()) {
+      log_ = std::make_unique<AtomicOutputFile>(out_dir / "sensors" / (name_ + ".csv"));
+    }
+  }
   std::string name() const override { return name_; }
   SimTime period() const override { return period_; }
   bool RunsInPhase(FlightPhase phase) const override { return phases_.count(phase) > 0; }
+  void Finish() override {
+    if (log_) log_->Commit();
+  }
+  long samples() const override { return samples_; }
 
  protected:
   const std::string& model_name() const { return name_; }
+  void WriteRow(const std::string& row) {
+    if (log_) log_->stream() << row;
+  }
+  long samples_ = 0;
 
  private:
   std::string name_;
   std::set<FlightPhase> phases_;
   SimTime period_;
+  std::unique_ptr<AtomicOutputFile> log_;
 };
+
+// The beams of a body-mounted sensor in S and in M.
+BeamMeasurement MakeBeam(const Eigen::Vector3d& dir_S, const Eigen::Matrix3d& R_MS) {
+  BeamMeasurement b;
+  b.dir_S = dir_S.normalized();
+  b.dir_M = R_MS * b.dir_S;
+  return b;
+}
 
 class DopplerLidarModel final : public PhasedModel {
  public:
   DopplerLidarModel(std::string name, DopplerLidarConfig config, std::set<FlightPhase> phases,
-                    Rng rng)
-      : PhasedModel(std::move(name), config.rate_hz, std::move(phases)), ndl_(config, rng) {}
-  void Update(SimTime t, const KinematicState& truth, const ModelContext& ctx) override {
-    if (ctx.ray_caster == nullptr) return;
-    BodyMotion m;
-    m.truth = truth;
-    m.truth.t = t;
-    samples_.push_back(ndl_.CalcSample(m, *ctx.ray_caster));
-  }
-  void Finish(const std::filesystem::path& out_dir) override {
-    if (out_dir.empty()) return;
+                    const std::filesystem::path& out_dir, Rng rng)
+      : PhasedModel(std::move(name), config.rate_hz, std::move(phases), out_dir),
+        ndl_(config, rng) {
     std::string csv = "t_s,velocity_valid";
     for (const char* c : {"truth_vx_S", "truth_vy_S", "truth_vz_S", "measured_vx_S",
                           "measured_vy_S", "measured_vz_S"}) {
@@ -177,64 +204,99 @@ class DopplerLidarModel final : public PhasedModel {
           "beam{0}_truth_los_mps,beam{0}_measured_los_mps",
           i);
     }
-    csv += "\n";
-    for (const DopplerLidarSample& s : samples_) {
-      csv += Num(s.t.seconds()) + "," + (s.velocity_valid ? "1" : "0");
-      for (int k = 0; k < 3; ++k) csv += "," + Num(s.truth_v_S[k]);
-      for (int k = 0; k < 3; ++k) csv += "," + Num(s.measured_v_S[k]);
-      for (const DopplerBeamSample& b : s.beams) {
-        csv += fmt::format(",{},{},{},{},{}", b.valid ? 1 : 0, Num(b.truth_range_m),
-                           Num(b.measured_range_m), Num(b.truth_los_mps), Num(b.measured_los_mps));
-      }
-      csv += "\n";
-    }
-    WriteFileAtomically(out_dir / "sensors" / (model_name() + ".csv"), csv);
+    WriteRow(csv + "\n");
   }
-  long samples() const override { return static_cast<long>(samples_.size()); }
+  std::vector<Measurement> Update(SimTime t, const KinematicState& truth,
+                                  const TruthExtras& /*extras*/, const ModelContext& ctx) override {
+    if (ctx.ray_caster == nullptr) return {};
+    BodyMotion motion;
+    motion.truth = truth;
+    motion.truth.t = t;
+    const DopplerLidarSample s = ndl_.CalcSample(motion, *ctx.ray_caster);
+    ++samples_;
+    std::string csv = Num(s.t.seconds()) + "," + (s.velocity_valid ? "1" : "0");
+    for (int k = 0; k < 3; ++k) csv += "," + Num(s.truth_v_S[k]);
+    for (int k = 0; k < 3; ++k) csv += "," + Num(s.measured_v_S[k]);
+    for (const DopplerBeamSample& b : s.beams) {
+      csv += fmt::format(",{},{},{},{},{}", b.valid ? 1 : 0, Num(b.truth_range_m),
+                         Num(b.measured_range_m), Num(b.truth_los_mps), Num(b.measured_los_mps));
+    }
+    WriteRow(csv + "\n");
+
+    const DopplerLidarConfig& c = ndl_.config();
+    DopplerLidarMeasurement m;
+    m.sensor = model_name();
+    m.t = t;
+    m.valid = s.velocity_valid;
+    m.R_MS = truth.R_MB * c.mounting.X_BS().linear();
+    m.p_BS_B = c.mounting.p_BS_B;
+    m.v_S_mps = s.measured_v_S;
+    m.cov_v_S = s.cov_v_S;
+    for (size_t i = 0; i < s.beams.size() && i < c.beams_S.size(); ++i) {
+      BeamMeasurement b = MakeBeam(c.beams_S[i], m.R_MS);
+      b.valid = s.beams[i].valid;
+      b.range_m = s.beams[i].measured_range_m;
+      b.range_sigma_m = c.range_noise_sigma_m;
+      b.los_velocity_mps = s.beams[i].measured_los_mps;
+      b.los_sigma_mps = c.velocity_noise_sigma_mps;
+      m.beams.push_back(b);
+    }
+    return {m};
+  }
 
  private:
   DopplerLidar ndl_;
-  std::vector<DopplerLidarSample> samples_;
 };
 
 class LaserAltimeterModel final : public PhasedModel {
  public:
   LaserAltimeterModel(std::string name, LaserAltimeterConfig config, std::set<FlightPhase> phases,
-                      Rng rng)
-      : PhasedModel(std::move(name), config.rate_hz, std::move(phases)), alt_(config, rng) {}
-  void Update(SimTime t, const KinematicState& truth, const ModelContext& ctx) override {
-    if (ctx.ray_caster == nullptr || ctx.terrain == nullptr) return;
-    BodyMotion m;
-    m.truth = truth;
-    m.truth.t = t;
-    samples_.push_back(alt_.CalcSample(m, *ctx.ray_caster));
-    truth_height_.push_back(ctx.terrain->CalcHeightAboveTerrain(truth.p_MB_M));
-  }
-  void Finish(const std::filesystem::path& out_dir) override {
-    if (out_dir.empty()) return;
+                      const std::filesystem::path& out_dir, Rng rng)
+      : PhasedModel(std::move(name), config.rate_hz, std::move(phases), out_dir),
+        alt_(config, rng) {
     std::string csv = "t_s,valid_beams,truth_height_m,measured_height_m";
     for (size_t i = 0; i < alt_.config().beams_S.size(); ++i) {
       csv += fmt::format(",beam{0}_valid,beam{0}_truth_range_m,beam{0}_measured_range_m", i);
     }
-    csv += "\n";
-    for (size_t k = 0; k < samples_.size(); ++k) {
-      const LaserAltimeterSample& s = samples_[k];
-      csv += fmt::format("{},{},{},{}", Num(s.t.seconds()), s.valid_beams, Num(truth_height_[k]),
-                         Num(s.measured_height_m));
-      for (const LaserBeamSample& b : s.beams) {
-        csv += fmt::format(",{},{},{}", b.valid ? 1 : 0, Num(b.truth_range_m),
-                           Num(b.measured_range_m));
-      }
-      csv += "\n";
-    }
-    WriteFileAtomically(out_dir / "sensors" / (model_name() + ".csv"), csv);
+    WriteRow(csv + "\n");
   }
-  long samples() const override { return static_cast<long>(samples_.size()); }
+  std::vector<Measurement> Update(SimTime t, const KinematicState& truth,
+                                  const TruthExtras& /*extras*/, const ModelContext& ctx) override {
+    if (ctx.ray_caster == nullptr || ctx.terrain == nullptr) return {};
+    BodyMotion motion;
+    motion.truth = truth;
+    motion.truth.t = t;
+    const LaserAltimeterSample s = alt_.CalcSample(motion, *ctx.ray_caster);
+    const double truth_height = ctx.terrain->CalcHeightAboveTerrain(truth.p_MB_M);
+    ++samples_;
+    std::string csv = fmt::format("{},{},{},{}", Num(s.t.seconds()), s.valid_beams,
+                                  Num(truth_height), Num(s.measured_height_m));
+    for (const LaserBeamSample& b : s.beams) {
+      csv += fmt::format(",{},{},{}", b.valid ? 1 : 0, Num(b.truth_range_m),
+                         Num(b.measured_range_m));
+    }
+    WriteRow(csv + "\n");
+
+    const LaserAltimeterConfig& c = alt_.config();
+    LaserAltimeterMeasurement m;
+    m.sensor = model_name();
+    m.t = t;
+    m.valid = s.valid_beams > 0;
+    m.R_MS = truth.R_MB * c.mounting.X_BS().linear();
+    m.p_BS_B = c.mounting.p_BS_B;
+    for (size_t i = 0; i < s.beams.size() && i < c.beams_S.size(); ++i) {
+      BeamMeasurement b = MakeBeam(c.beams_S[i], m.R_MS);
+      b.valid = s.beams[i].valid;
+      b.range_m = s.beams[i].measured_range_m;
+      const double r = std::isfinite(b.range_m) ? b.range_m : 0.0;
+      b.range_sigma_m = std::hypot(c.range_noise_sigma_m, c.range_noise_fraction * r);
+      m.beams.push_back(b);
+    }
+    return {m};
+  }
 
  private:
   LaserAltimeter alt_;
-  std::vector<LaserAltimeterSample> samples_;
-  std::vector<double> truth_height_;
 };
 
 std::filesystem::path ReadSensorPath(const ConfigNode& cfg) {
@@ -278,7 +340,7 @@ void RegisterLidarModels(ScheduledModelRegistry* registry) {
                        cfg.Finish();
                        return std::make_unique<FlashLidarModel>(
                            name, c, phases, max_height_m, max_frames, pointing == "nadir", times,
-                           out, ctx.streams->Stream(name));
+                           out, ctx.out_dir, ctx.streams->Stream(name));
                      });
   registry->Register("ndl",
                      [](const std::string& name, const ConfigNode& cfg,
@@ -292,8 +354,8 @@ void RegisterLidarModels(ScheduledModelRegistry* registry) {
                        const std::set<FlightPhase> phases =
                            ReadPhases(cfg, {"braking", "approach", "vertical_descent"});
                        cfg.Finish();
-                       return std::make_unique<DopplerLidarModel>(name, c, phases,
-                                                                  ctx.streams->Stream(name));
+                       return std::make_unique<DopplerLidarModel>(
+                           name, c, phases, ctx.out_dir, ctx.streams->Stream(name));
                      });
   registry->Register("laser_altimeter",
                      [](const std::string& name, const ConfigNode& cfg,
@@ -307,8 +369,8 @@ void RegisterLidarModels(ScheduledModelRegistry* registry) {
                        const std::set<FlightPhase> phases =
                            ReadPhases(cfg, {"braking", "approach", "vertical_descent"});
                        cfg.Finish();
-                       return std::make_unique<LaserAltimeterModel>(name, c, phases,
-                                                                    ctx.streams->Stream(name));
+                       return std::make_unique<LaserAltimeterModel>(
+                           name, c, phases, ctx.out_dir, ctx.streams->Stream(name));
                      });
 }
 

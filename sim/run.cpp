@@ -11,7 +11,9 @@
 #include "core/errors.h"
 #include "core/log.h"
 #include "core/output.h"
+#include "env/dem.h"
 #include "env/gravity.h"
+#include "env/onboard_map.h"
 #include "render/embree_scene.h"  // lidar area
 #include "render/ray_march.h"
 #include "render/terrain_map.h"
@@ -86,6 +88,46 @@ class TrajectoryWriter {
   long rows_ = 0;
 };
 
+// Streams nav/estimate.csv: the flight software's estimate at every step,
+// its three-sigma bounds and validity, and (the recorder's addition) the
+// estimate minus truth at the same time.
+class EstimateWriter {
+ public:
+  explicit EstimateWriter(const std::filesystem::path& path) : file_(path) {
+    file_.stream() << "t_s,phase,px_m,py_m,pz_m,vx_mps,vy_mps,vz_mps,px_3sigma_m,py_3sigma_m,"
+                      "pz_3sigma_m,vx_3sigma_mps,vy_3sigma_mps,vz_3sigma_mps,valid,"
+                      "err_px_m,err_py_m,err_pz_m,err_vx_mps,err_vy_mps,err_vz_mps\n";
+  }
+  void Append(const NavEstimate& e, const SimState& truth, FlightPhase phase) {
+    const Eigen::Matrix<double, 6, 1> s3 = e.CalcThreeSigma();
+    const Eigen::Vector3d dp = e.p_MB_M - truth.head<3>();
+    const Eigen::Vector3d dv = e.v_MB_M - truth.segment<3>(3);
+    std::string row = fmt::format("{:.6f},{}", e.t_s, FlightPhaseToString(phase));
+    for (int k = 0; k < 3; ++k) row += "," + FormatDouble(e.p_MB_M[k]);
+    for (int k = 0; k < 3; ++k) row += "," + FormatDouble(e.v_MB_M[k]);
+    for (int k = 0; k < 6; ++k) row += "," + FormatDouble(s3[k]);
+    row += e.valid ? ",1" : ",0";
+    for (int k = 0; k < 3; ++k) row += "," + FormatDouble(dp[k]);
+    for (int k = 0; k < 3; ++k) row += "," + FormatDouble(dv[k]);
+    file_.stream() << row << "\n";
+  }
+  void Commit() { file_.Commit(); }
+
+ private:
+  AtomicOutputFile file_;
+};
+
+std::unique_ptr<TerrainSource> MakeOnboardMap(const ScenarioConfig& sc, const TerrainSource& truth,
+                                              const RngStreams& streams) {
+  if (!sc.onboard_map.dem.empty()) return LoadDem(sc.onboard_map.dem);
+  const double spacing =
+      sc.onboard_map.spacing_m > 0 ? sc.onboard_map.spacing_m : 2.0 * truth.resolution_m();
+  Rng rng = streams.Stream("onboard_map");
+  const double bias = sc.onboard_map.bias_sigma_m * rng.Normal();
+  return std::make_unique<ResampledTerrain>(truth, sc.site_lat_rad, sc.site_lon_rad, spacing, bias,
+                                            sc.onboard_map.noise_sigma_m, rng.NextU64());
+}
+
 nlohmann::json TargetingJson(const TargetingResult& t) {
   nlohmann::json j;
   j["converged"] = t.success;
@@ -157,6 +199,14 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
   const LandingFrame L(sc.site_lat_rad, sc.site_lon_rad);
   const double site_h = terrain->CalcHeight(sc.site_lat_rad, sc.site_lon_rad);
   spdlog::info("site terrain height {:.2f} m", site_h);
+  const RngStreams streams(sc.seed, sc.run_index);
+  // The flight software's map: never the truth terrain itself.
+  const std::unique_ptr<TerrainSource> onboard_map = MakeOnboardMap(sc, *terrain, streams);
+  const double map_site_h = onboard_map->CalcHeight(sc.site_lat_rad, sc.site_lon_rad);
+  if (!std::isfinite(map_site_h)) {
+    throw ConfigError(sc.source, 0, "onboard_map", "the onboard map does not cover the site");
+  }
+  spdlog::info("{}; site height on the map {:.2f} m", onboard_map->description(), map_site_h);
   // lidar area: the sensors cast on the Embree scene of the terrain stack, built
   // once per run (native posts of every layer; render/embree_scene.h); the
   // ray-march (render/ray_march.h) stays as the cross-check in the tests.
@@ -165,9 +215,10 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
   FlightWorld world;
   world.gravity = gravity.get();
   world.terrain = terrain.get();
+  world.onboard_map = onboard_map.get();
   world.ray_caster = &ray_caster;
   world.landing_frame = &L;
-  world.site_height_m = site_h;
+  world.site_height_m = map_site_h;
   world.vehicle = &sc.vehicle;
 
   RunSummary summary;
@@ -236,11 +287,11 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
   }
 
   // --- sensors ---
-  const RngStreams streams(sc.seed, sc.run_index);
   std::vector<std::unique_ptr<ScheduledModel>> models;
   if (sc.sensors) {
     ModelBuildContext ctx;
     ctx.streams = &streams;
+    ctx.out_dir = out_dir;
     models = MakeDefaultModelRegistry().MakeModels(*sc.sensors, ctx);
   }
   std::vector<ScheduledModel*> model_ptrs;
@@ -254,6 +305,11 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
   sim.set_models(model_ptrs);
   TrajectoryWriter traj(out_dir / "trajectory.csv", L, *terrain);
   sim.set_recorder([&](const FlightSample& s) { traj.Append(s); });
+  EstimateWriter estimates(out_dir / "nav" / "estimate.csv");
+  sim.set_estimate_recorder([&](const NavEstimate& e, const SimState& truth, FlightPhase phase) {
+    estimates.Append(e, truth, phase);
+  });
+  if (sc.divert) sim.set_divert(*sc.divert);
   auto last_progress = Clock::now();
   if (options.progress_period_s > 0) {
     sim.set_progress([&](double t, FlightPhase phase) {
@@ -268,7 +324,8 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
   summary.flight_wall_time_s = Seconds(t_flight, Clock::now());
   const FlightResult& fr = summary.flight;
   traj.Commit();
-  for (auto& m : models) m->Finish(out_dir);
+  estimates.Commit();
+  for (auto& m : models) m->Finish();
   WriteTerrainMap(*terrain, L, sc.output.terrain_map_half_width_m, sc.output.terrain_map_points,
                   out_dir / "terrain_map.csv");
 
@@ -329,6 +386,31 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
   js["reference"] = {{"landed_mass_kg", 27155.0}, {"descent_propellant_kg", 15129.0}};
   if (td) {
     js["reference"]["landed_mass_error_percent"] = Num(100.0 * (m_end - 27155.0) / 27155.0);
+  }
+  // Flight-software facts that a perfect-navigation run without a divert
+  // does not have (so that such runs keep their summary unchanged).
+  if (!fr.diverts.empty()) {
+    nlohmann::json d = nlohmann::json::array();
+    for (const RetargetResult& r : fr.diverts) {
+      d.push_back({{"accepted", r.accepted},
+                   {"reason", r.reason},
+                   {"site_en_m", {Num(r.site_en_L.x()), Num(r.site_en_L.y())}},
+                   {"site_height_m", Num(r.site_height_m)},
+                   {"delta_v_required_mps", Num(r.delta_v_required_mps)},
+                   {"delta_v_available_mps", Num(r.delta_v_available_mps)},
+                   {"propellant_required_kg", Num(r.propellant_required_kg)},
+                   {"propellant_available_kg", Num(r.propellant_available_kg)},
+                   {"peak_throttle_demand", Num(r.peak_throttle_demand)}});
+    }
+    js["diverts"] = d;
+    if (td) {
+      const Eigen::Vector2d site = fr.diverts.back().accepted ? fr.diverts.back().site_en_L
+                                                                : Eigen::Vector2d::Zero();
+      js["touchdown"]["divert_site_error_m"] = Num((td->p_L.head<2>() - site).norm());
+    }
+  }
+  if (std::isfinite(fr.engine_cutoff_time_s)) {
+    js["engine_cutoff_time_s"] = Num(fr.engine_cutoff_time_s);
   }
   nlohmann::json sensors = nlohmann::json::object();
   for (const auto& m : models) sensors[m->name()] = {{"samples", m->samples()}};

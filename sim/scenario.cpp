@@ -14,7 +14,7 @@ constexpr const char* kEmbeddedNominal =
     R"YAML(# Embedded nominal LSAM descent (trnsim run with no scenario).
 name: nominal_lsam_embedded
 seed: 1
-perfect_nav: true
+nav: {mode: perfect}
 vehicle:
   name: LSAM
   mass_kg: 42284
@@ -50,11 +50,48 @@ ScenarioConfig LoadScenario(const ConfigNode& root) {
   root.Read("name", &s.name);
   root.Read("seed", &s.seed);
   root.Read("run_index", &s.run_index);
-  root.Read("perfect_nav", &s.perfect_nav);
-  if (!s.perfect_nav) {
-    root.Fail("perfect_nav",
-              "perfect_nav: false needs the navigation filter (nav/), which is not built yet; "
-              "use perfect_nav: true");
+  {
+    const ConfigNode n = root.Child("nav");
+    std::string mode = NavModeToString(s.nav_mode);
+    n.Read("mode", &mode);
+    if (!StringToNavMode(mode, &s.nav_mode)) {
+      n.Fail("mode", "unknown navigation mode '" + mode + "' (perfect, filter)");
+    }
+    if (s.nav_mode == NavMode::kFilter) {
+      n.Fail("mode",
+             "mode 'filter' needs a navigation filter, and this build has none; use mode: perfect");
+    }
+    n.Finish();
+  }
+  {
+    const ConfigNode m = root.Child("onboard_map");
+    if (m.Has("dem")) m.ReadPath("dem", &s.onboard_map.dem);
+    m.Read("spacing_m", &s.onboard_map.spacing_m);
+    m.Read("bias_sigma_m", &s.onboard_map.bias_sigma_m);
+    m.Read("noise_sigma_m", &s.onboard_map.noise_sigma_m);
+    m.CheckRange("spacing_m", s.onboard_map.spacing_m, 0.0, 1.0e5);
+    m.CheckRange("bias_sigma_m", s.onboard_map.bias_sigma_m, 0.0, 1.0e4);
+    m.CheckRange("noise_sigma_m", s.onboard_map.noise_sigma_m, 0.0, 1.0e4);
+    if (!s.onboard_map.dem.empty() &&
+        (m.Has("spacing_m") || m.Has("bias_sigma_m") || m.Has("noise_sigma_m"))) {
+      m.Fail("dem", "a DEM onboard map takes no spacing_m, bias_sigma_m or noise_sigma_m");
+    }
+    m.Finish();
+  }
+  if (root.Has("divert")) {
+    const ConfigNode d = root.Child("divert");
+    DivertRequest r;
+    d.Require("site_en_m");
+    std::vector<double> en;
+    d.Read("site_en_m", &en);
+    if (en.size() != 2) d.Fail("site_en_m", "expected [east_m, north_m]");
+    r.site_en_L = Eigen::Vector2d(en[0], en[1]);
+    d.Read("at_height_m", &r.at_height_m);
+    d.CheckPositive("at_height_m", r.at_height_m);
+    d.Finish();
+    s.divert = r;
+  } else {
+    root.MarkUsed("divert");
   }
   // Vehicle: a path or an inline mapping.
   root.Require("vehicle");
@@ -228,8 +265,21 @@ std::string FormatResolvedScenario(const ScenarioConfig& s) {
   const auto& t = s.targeting;
   std::string out;
   out += fmt::format("# Resolved configuration of {} (every value, defaults included)\n", s.source);
-  out += fmt::format("name: {}\nseed: {}\nrun_index: {}\nperfect_nav: {}\n", s.name, s.seed,
-                     s.run_index, s.perfect_nav ? "true" : "false");
+  out += fmt::format("name: {}\nseed: {}\nrun_index: {}\nnav: {{mode: {}}}\n", s.name, s.seed,
+                     s.run_index, NavModeToString(s.nav_mode));
+  if (s.onboard_map.dem.empty()) {
+    out += fmt::format("onboard_map: {{spacing_m: {}, bias_sigma_m: {}, noise_sigma_m: {}}}\n",
+                       FormatDouble(s.onboard_map.spacing_m),
+                       FormatDouble(s.onboard_map.bias_sigma_m),
+                       FormatDouble(s.onboard_map.noise_sigma_m));
+  } else {
+    out += fmt::format("onboard_map: {{dem: \"{}\"}}\n", s.onboard_map.dem.string());
+  }
+  if (s.divert) {
+    out += fmt::format("divert: {{at_height_m: {}, site_en_m: [{}, {}]}}\n",
+                       FormatDouble(s.divert->at_height_m), FormatDouble(s.divert->site_en_L.x()),
+                       FormatDouble(s.divert->site_en_L.y()));
+  }
   out += fmt::format(
       "vehicle:\n  name: {}\n  mass_kg: {}\n  propellant_kg: {}\n  main_engine: {{count: {}, "
       "thrust_n: {}, "
@@ -279,9 +329,11 @@ std::string FormatResolvedScenario(const ScenarioConfig& s) {
   const auto& vd = g.vertical_descent;
   out += fmt::format(
       "  vertical_descent: {{start_height_m: {}, deceleration_mps2: {}, touchdown_speed_mps: {}, "
-      "velocity_gain_per_s: {}, horizontal_bandwidth_radps: {}, horizontal_damping: {}}}\n",
+      "cutoff_height_m: {}, velocity_gain_per_s: {}, horizontal_bandwidth_radps: {}, "
+      "horizontal_damping: {}}}\n",
       FormatDouble(vd.start_height_m), FormatDouble(vd.deceleration_mps2),
-      FormatDouble(vd.touchdown_speed_mps), FormatDouble(vd.velocity_gain_per_s),
+      FormatDouble(vd.touchdown_speed_mps), FormatDouble(vd.cutoff_height_m),
+      FormatDouble(vd.velocity_gain_per_s),
       FormatDouble(vd.horizontal_bandwidth_radps), FormatDouble(vd.horizontal_damping));
   out += fmt::format(
       "targeting:\n  periapsis_altitude_m: {}\n  solve_delta_v: {}\n  ignition_throttle: {}\n"

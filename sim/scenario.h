@@ -5,7 +5,9 @@
 //
 //   name: nominal_lsam
 //   seed: 1                      # RNG streams (core/rng.h)
-//   perfect_nav: true            # guidance flies on truth (the nav filter is a later issue)
+//   nav: {mode: perfect}         # the flight software's navigation source (nav/nav_source.h)
+//   onboard_map: {spacing_m: 60, bias_sigma_m: 0, noise_sigma_m: 0}   # env/onboard_map.h; or {dem: PATH}
+//   divert: {at_height_m: 500, site_en_m: [0, 100]}   # optional scripted divert (sim/flight.h)
 //   vehicle: ../vehicles/lsam.yaml
 //   site: {lat_deg: 0.0, lon_deg: 23.5}
 //   gravity: {model: builtin, degree: -1, targeting_degree: 8}   # point-mass | builtin | PATH.cof
@@ -24,6 +26,7 @@
 #include <string>
 
 #include "core/config.h"
+#include "env/onboard_map.h"
 #include "env/terrain_stack.h"
 #include "guidance/descent_guidance.h"
 #include "sim/flight.h"
@@ -49,7 +52,9 @@ struct ScenarioConfig {
   std::string source;  ///< file name (or "<embedded nominal>")
   uint64_t seed = 1;
   uint64_t run_index = 0;
-  bool perfect_nav = true;
+  NavMode nav_mode = NavMode::kPerfect;
+  OnboardMapConfig onboard_map;
+  std::optional<DivertRequest> divert;
   std::filesystem::path vehicle_path;
   VehicleConfig vehicle;
   double site_lat_rad = 0.0;

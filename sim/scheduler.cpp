@@ -1,5 +1,8 @@
 #include "sim/scheduler.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include "core/errors.h"
 
 namespace trnsim {
@@ -31,6 +34,37 @@ std::vector<std::unique_ptr<ScheduledModel>> ScheduledModelRegistry::MakeModels(
   }
   sensors.Finish();
   return models;
+}
+
+int64_t NextMultiple(int64_t t_us, int64_t period_us) {
+  // Floor division (t_us may be negative), then the next multiple.
+  int64_t k = t_us / period_us;
+  if (t_us % period_us != 0 && t_us < 0) --k;
+  return (k + 1) * period_us;
+}
+
+void TickSchedule::Restart(double t_s) {
+  // Ticks strictly after t_s: from the microsecond at or below it.
+  const auto t_us = static_cast<int64_t>(std::floor(t_s * 1e6));
+  next_us_.resize(periods_us_.size());
+  for (size_t i = 0; i < periods_us_.size(); ++i) next_us_[i] = NextMultiple(t_us, periods_us_[i]);
+}
+
+int64_t TickSchedule::NextTick(const std::vector<bool>& active, int64_t bound) const {
+  for (size_t i = 0; i < next_us_.size(); ++i) {
+    if (active[i]) bound = std::min(bound, next_us_[i]);
+  }
+  return bound;
+}
+
+std::vector<size_t> TickSchedule::TakeDue(int64_t tick) {
+  std::vector<size_t> due;
+  for (size_t i = 0; i < next_us_.size(); ++i) {
+    if (next_us_[i] != tick) continue;
+    next_us_[i] += periods_us_[i];
+    due.push_back(i);
+  }
+  return due;
 }
 
 }  // namespace trnsim

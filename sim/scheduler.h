@@ -1,31 +1,40 @@
 #pragma once
-// The flight-software scheduler's hook for models that run at their own rate
-// (sensors now; the flash-LIDAR and camera frames of later issues).
+// The flight-software interface's scheduled models: sensors that run at their
+// own rate, each publishing typed measurements (core/measurement.h) for the
+// flight software and writing the truth behind them to its own log.
 //
-// How to add a scheduled model (e.g. a flash LIDAR taking frames during
-// braking and approach):
+// How to add a sensor (a scheduled model):
 //   1. Implement ScheduledModel: name() (also the output file stem and the
 //      RNG stream name), period() (an exact SimTime, e.g.
-//      SimTime::PeriodOfRate(rate_hz)), RunsInPhase(phase) (whether the
-//      scheduler must stop the integrator at this model's ticks in that phase;
-//      coast phases are integrated in long adaptive steps unless a model asks
-//      for them), IsActive(phase, truth) (a cheap finer gate checked at each
-//      tick, e.g. "below 2 km"), Update(t, truth, context) (take the sample;
-//      keep or stream the results) and Finish(out_dir) (commit output files;
-//      called once after touchdown or any other end of the flight).
-//   2. Register a factory under a type name in ScheduledModelRegistry (see
-//      MakeDefaultModelRegistry() in sim/sensor_models.cpp for the altimeter
-//      and velocimeter). The scenario's `sensors:` mapping then instantiates it:
+//      SimTime::PeriodOfRate(rate_hz)), RunsInPhase(phase), IsActive(phase,
+//      truth) (a cheap finer gate checked at each tick, e.g. "below 2 km"),
+//      Update(t, truth, context) (take the sample: stream its truth record to
+//      the model's log under context.out_dir as it goes, and return the
+//      measurement(s) for the flight software) and Finish(out_dir) (commit the
+//      logs; called once at the end of the flight).
+//      sampling(): kTick (default) stops the integrator at the model's ticks
+//      in the phases it runs in, so the state at the tick is exact;
+//      kDenseOutput samples the integrator's continuous extension between
+//      its steps instead (for high-rate models such as the IMU, which would
+//      otherwise cut every step short).
+//   2. Register a factory under a type name in the registry (see
+//      MakeDefaultModelRegistry() in sim/sensor_models.cpp). The scenario's
+//      `sensors:` mapping then instantiates it:
 //        sensors:
 //          altimeter: {rate_hz: 5}            # type = the key
 //          nadir_lidar: {type: flash_lidar, rate_hz: 1, ...}
 //      The factory receives the model's ConfigNode (with `type` already marked
 //      used; call Finish() on it) and a ModelBuildContext.
+// How to add a consumer of measurements: subscribe to the flight software's
+// MeasurementBus (sim/measurement_bus.h); it delivers every measurement
+// published up to a flight-software step, in time order, at that step.
+//
 // Ticks fall on integer multiples of period() since the epoch (SimTime is
-// integer microseconds, so rates never drift). At a tick the truth state is
-// exact (the integrator stops there); models see truth only, never the
-// navigation estimate, and never change the dynamics.
+// integer microseconds, so rates never drift); TickSchedule keeps them. At a
+// tick the truth state is exact (the integrator stops there); models see
+// truth, never the navigation estimate, and never change the dynamics.
 
+#include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <map>
@@ -34,6 +43,7 @@
 #include <vector>
 
 #include "core/config.h"
+#include "core/measurement.h"
 #include "core/rng.h"
 #include "core/sim_time.h"
 #include "core/state.h"
@@ -52,6 +62,17 @@ struct ModelContext {
   const LandingFrame* landing_frame = nullptr;
 };
 
+/// Truth at a tick, beyond the kinematic state: what the IMU needs.
+struct TruthExtras {
+  Eigen::Vector3d f_B_mps2 = Eigen::Vector3d::Zero();  ///< specific force (thrust / mass) in B
+  double mass_kg = 0.0;
+};
+
+enum class ModelSampling {
+  kTick,         ///< the integrator stops at the model's ticks
+  kDenseOutput,  ///< sampled from the integrator's dense output
+};
+
 class ScheduledModel {
  public:
   virtual ~ScheduledModel() = default;
@@ -61,9 +82,15 @@ class ScheduledModel {
   virtual bool IsActive(FlightPhase /*phase*/, const KinematicState& /*truth*/) const {
     return true;
   }
-  virtual void Update(SimTime t, const KinematicState& truth, const ModelContext& context) = 0;
-  /// Writes/commits the model's outputs under out_dir (empty: write nothing).
-  virtual void Finish(const std::filesystem::path& out_dir) = 0;
+  virtual ModelSampling sampling() const { return ModelSampling::kTick; }
+  /// Takes the sample at t (truth.t == t). Returns the measurements for the
+  /// flight software (none, one or several).
+  virtual std::vector<Measurement> Update(SimTime t, const KinematicState& truth,
+                                          const TruthExtras& extras,
+                                          const ModelContext& context) = 0;
+  /// Commits the model's outputs (their rows and frames were streamed during
+  /// the flight). Called once after the flight ends.
+  virtual void Finish() = 0;
   /// Number of samples taken (for logs and tests).
   virtual long samples() const = 0;
 };
@@ -71,6 +98,8 @@ class ScheduledModel {
 /// Everything a factory may need to build a model.
 struct ModelBuildContext {
   const RngStreams* streams = nullptr;
+  /// The run folder (outputs stream below it); empty: write nothing.
+  std::filesystem::path out_dir;
 };
 
 using ScheduledModelFactory = std::function<std::unique_ptr<ScheduledModel>(
@@ -91,7 +120,32 @@ class ScheduledModelRegistry {
   std::map<std::string, ScheduledModelFactory> factories_;
 };
 
-/// The registry with trnsim's built-in models ("altimeter", "velocimeter").
+/// The registry with trnsim's built-in models: altimeter, velocimeter, imu,
+/// camera, flash_lidar, ndl, laser_altimeter.
 ScheduledModelRegistry MakeDefaultModelRegistry();
+
+/// Smallest multiple of period_us strictly greater than t_us.
+int64_t NextMultiple(int64_t t_us, int64_t period_us);
+
+/// The pending ticks of a set of clocks (the flight-software step and the
+/// models). Every clock ticks at the integer multiples of its period.
+class TickSchedule {
+ public:
+  TickSchedule() = default;
+  explicit TickSchedule(std::vector<int64_t> periods_us) : periods_us_(std::move(periods_us)) {}
+  /// Sets every clock's next tick to its first multiple strictly after t_s
+  /// (a phase start, which may fall between microseconds).
+  void Restart(double t_s);
+  /// The earliest pending tick of the clocks with active[i], or `bound`.
+  int64_t NextTick(const std::vector<bool>& active, int64_t bound) const;
+  /// The clocks whose pending tick is `tick`; their ticks advance by one period.
+  std::vector<size_t> TakeDue(int64_t tick);
+  size_t size() const { return periods_us_.size(); }
+  int64_t next_us(size_t i) const { return next_us_[i]; }
+
+ private:
+  std::vector<int64_t> periods_us_;
+  std::vector<int64_t> next_us_;
+};
 
 }  // namespace trnsim

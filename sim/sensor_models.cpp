@@ -1,14 +1,15 @@
-// Scheduled-model adapters for the sensors of sensors/ (altimeter,
-// velocimeter) and the default registry.
+// Scheduled-model adapters for the altimeter and velocimeter of sensors/, and
+// the default registry.
 
+#include <cmath>
 #include <memory>
 #include <optional>
 
 #include "sensors/altimeter.h"
 #include "sensors/sensor_log.h"
 #include "sensors/velocimeter.h"
-#include "sim/camera_model.h"  // camera area
-#include "sim/lidar_models.h"  // lidar area
+#include "sim/camera_model.h"
+#include "sim/lidar_models.h"
 #include "sim/scheduler.h"
 
 namespace trnsim {
@@ -23,40 +24,81 @@ bool IsDescentPhase(FlightPhase p) {
          p == FlightPhase::kVerticalDescent;
 }
 
+// Beam direction in M of the altimeter (the local down at the vehicle, or the
+// body-fixed boresight on the attitude).
+Eigen::Vector3d AltimeterBeamM(const AltimeterConfig& c, const KinematicState& truth) {
+  if (c.pointing == "body") return (truth.R_MB * c.boresight_B).normalized();
+  const Geodetic g = Ellipsoid::Moon().CalcGeodetic(truth.p_MB_M);
+  return -Ellipsoid::Moon().CalcRotationEnu(g.lat_rad, g.lon_rad).col(2);
+}
+
+Measurement ToMeasurement(const std::string& name, const Altimeter& alt,
+                          const AltimeterSample& s, const KinematicState& truth) {
+  AltimeterMeasurement m;
+  m.sensor = name;
+  m.t = s.t;
+  m.valid = s.valid;
+  m.range_m = s.measured_range_m;
+  const AltimeterConfig& c = alt.config();
+  const double r = std::isfinite(s.measured_range_m) ? s.measured_range_m : 0.0;
+  m.sigma_m = std::hypot(c.noise_fraction_sigma * r, c.noise_floor_sigma_m);
+  m.dir_M = AltimeterBeamM(c, truth);
+  m.dir_B = truth.R_MB.transpose() * m.dir_M;
+  return m;
+}
+
+Measurement ToMeasurement(const std::string& name, const Velocimeter& vel,
+                          const VelocimeterSample& s, const KinematicState& /*truth*/) {
+  VelocimeterMeasurement m;
+  m.sensor = name;
+  m.t = s.t;
+  m.valid = s.valid;
+  m.v_enu_mps = s.measured_enu_mps;
+  m.sigma_mps = Eigen::Vector3d::Constant(vel.config().noise_sigma_mps);
+  return m;
+}
+
 // A sensor sampled at its rate in the descent phases (and optionally in the
-// descent coast), its samples written to sensors/<name>.csv by its Log type.
+// descent coast); each sample's row (truth and measured) streams to
+// sensors/<name>.csv through its Log type, and its measurement goes to the
+// flight software.
 template <typename Sensor, typename Sample, typename Log>
 class LoggedSensorModel final : public ScheduledModel {
  public:
-  LoggedSensorModel(std::string name, Sensor sensor, double rate_hz, bool runs_in_coast)
+  LoggedSensorModel(std::string name, Sensor sensor, double rate_hz, bool runs_in_coast,
+                    const std::filesystem::path& out_dir)
       : name_(std::move(name)),
         sensor_(std::move(sensor)),
         period_(SimTime::PeriodOfRate(rate_hz)),
-        runs_in_coast_(runs_in_coast) {}
+        runs_in_coast_(runs_in_coast) {
+    if (!out_dir.empty()) log_ = std::make_unique<Log>(out_dir / "sensors" / (name_ + ".csv"));
+  }
   std::string name() const override { return name_; }
   SimTime period() const override { return period_; }
   bool RunsInPhase(FlightPhase phase) const override {
     return (runs_in_coast_ && phase == FlightPhase::kDescentCoast) || IsDescentPhase(phase);
   }
-  void Update(SimTime t, const KinematicState& truth, const ModelContext& ctx) override {
+  std::vector<Measurement> Update(SimTime t, const KinematicState& truth,
+                                  const TruthExtras& /*extras*/, const ModelContext& ctx) override {
     KinematicState s = truth;
     s.t = t;
-    samples_.push_back(sensor_.CalcSample(s, *ctx.ray_caster, *ctx.terrain));
+    const Sample sample = sensor_.CalcSample(s, *ctx.ray_caster, *ctx.terrain);
+    ++samples_;
+    if (log_) log_->Append(sample);
+    return {ToMeasurement(name_, sensor_, sample, s)};
   }
-  void Finish(const std::filesystem::path& out_dir) override {
-    if (out_dir.empty()) return;
-    Log log(out_dir / "sensors" / (name_ + ".csv"));
-    for (const auto& sample : samples_) log.Append(sample);
-    log.Commit();
+  void Finish() override {
+    if (log_) log_->Commit();
   }
-  long samples() const override { return static_cast<long>(samples_.size()); }
+  long samples() const override { return samples_; }
 
  private:
   std::string name_;
   Sensor sensor_;
   SimTime period_;
   bool runs_in_coast_;
-  std::vector<Sample> samples_;
+  std::unique_ptr<Log> log_;
+  long samples_ = 0;
 };
 
 using AltimeterModel = LoggedSensorModel<Altimeter, AltimeterSample, AltimeterLog>;
@@ -72,7 +114,7 @@ ScheduledModelRegistry MakeDefaultModelRegistry() {
                cfg.MarkUsed("type");
                const AltimeterConfig c = LoadAltimeterConfig(cfg);
                return std::make_unique<AltimeterModel>(
-                   name, Altimeter(c, ctx.streams->Stream(name)), c.rate_hz, true);
+                   name, Altimeter(c, ctx.streams->Stream(name)), c.rate_hz, true, ctx.out_dir);
              });
   r.Register("velocimeter",
              [](const std::string& name, const ConfigNode& cfg,
@@ -80,10 +122,10 @@ ScheduledModelRegistry MakeDefaultModelRegistry() {
                cfg.MarkUsed("type");
                const VelocimeterConfig c = LoadVelocimeterConfig(cfg);
                return std::make_unique<VelocimeterModel>(
-                   name, Velocimeter(c, ctx.streams->Stream(name)), c.rate_hz, false);
+                   name, Velocimeter(c, ctx.streams->Stream(name)), c.rate_hz, false, ctx.out_dir);
              });
-  RegisterCameraModel(&r);  // camera area: sim/camera_model.h
-  RegisterLidarModels(&r);  // lidar area: sim/lidar_models.h
+  RegisterCameraModel(&r);  // sim/camera_model.h
+  RegisterLidarModels(&r);  // sim/lidar_models.h
   return r;
 }
 

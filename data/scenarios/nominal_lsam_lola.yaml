@@ -4,7 +4,7 @@
 # error names the missing file when it is absent.
 name: nominal_lsam_lola
 seed: 1
-perfect_nav: true
+nav: {mode: perfect}
 vehicle: ../vehicles/lsam.yaml
 site: {lat_deg: 0.0, lon_deg: 23.5}
 gravity: {model: ../../../shared/data/moon/LP165P.cof, degree: 165, targeting_degree: 8}

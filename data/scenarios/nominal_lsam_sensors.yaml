@@ -11,7 +11,7 @@
 # equatorial site. Run: trnsim run data/scenarios/nominal_lsam.yaml --out run-lsam
 name: nominal_lsam_sensors
 seed: 1
-perfect_nav: true
+nav: {mode: perfect}
 vehicle: ../vehicles/lsam.yaml
 site: {lat_deg: 0.0, lon_deg: 23.5}
 gravity: {model: builtin}

@@ -4,7 +4,7 @@
 # equatorial site. Run: trnsim run data/scenarios/nominal_lsam.yaml --out run-robotic
 name: nominal_robotic
 seed: 1
-perfect_nav: true
+nav: {mode: perfect}
 vehicle: ../vehicles/robotic.yaml
 site: {lat_deg: 0.0, lon_deg: 23.5}
 gravity: {model: builtin}

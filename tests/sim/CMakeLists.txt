@@ -7,3 +7,5 @@ trnsim_add_test(sim_run_cli SOURCES run_cli_test.cpp LIBS trnsim::sim nlohmann_j
 target_compile_definitions(test_sim_run_cli PRIVATE TRNSIM_CLI_PATH="$<TARGET_FILE:trnsim>")
 # --- camera (camera area) ---
 trnsim_add_test(sim_camera_model SOURCES camera_model_test.cpp LIBS trnsim::sim nlohmann_json::nlohmann_json)
+trnsim_add_test(sim_loop SOURCES loop_test.cpp LIBS trnsim::sim)
+trnsim_add_test(sim_scheduler SOURCES scheduler_test.cpp LIBS trnsim::sim)

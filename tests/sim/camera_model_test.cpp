@@ -1,5 +1,5 @@
 // The camera as a scheduled model: built from a scenario's sensors mapping,
-// ticked with truth states, its frames written at Finish().
+// ticked with truth states, its frames written as they are taken.
 
 #include "sim/camera_model.h"
 
@@ -29,6 +29,7 @@ TEST(CameraModel, TakesFramesInItsPhasesAndWritesThem) {
   const RngStreams streams(5, 0);
   ModelBuildContext build;
   build.streams = &streams;
+  build.out_dir = dir;
   auto models = registry.MakeModels(root.Child("sensors"), build);
   ASSERT_EQ(models.size(), 1u);
   ScheduledModel& m = *models[0];
@@ -45,12 +46,25 @@ TEST(CameraModel, TakesFramesInItsPhasesAndWritesThem) {
   ctx.terrain = &crater;
   ctx.landing_frame = &L;
   KinematicState truth;
+  std::vector<size_t> published;
   for (double h : {300.0, 250.0, 900.0}) {  // the last is above max_height_m: no frame
     truth.p_MB_M = L.ToM(Eigen::Vector3d(5.0, -3.0, h));
-    m.Update(SimTime::FromSeconds(h), truth, ctx);
+    const std::vector<Measurement> ms = m.Update(SimTime::FromSeconds(h), truth, {}, ctx);
+    published.push_back(ms.size());
+    if (!ms.empty()) {
+      // The frame is written as it is taken (streaming), and published.
+      const auto& f = std::get<FrameMeasurement>(ms[0]);
+      EXPECT_EQ(f.sensor, "cam");
+      EXPECT_EQ(f.t, SimTime::FromSeconds(h));
+      EXPECT_TRUE(f.valid);
+      EXPECT_TRUE(std::filesystem::exists(dir / f.product)) << f.product;
+    }
   }
+  EXPECT_EQ(published, (std::vector<size_t>{1, 1, 0}));
   EXPECT_EQ(m.samples(), 2);
-  m.Finish(dir);
+  // The index is committed at the end only.
+  EXPECT_FALSE(std::filesystem::exists(dir / "sensors" / "cam.csv"));
+  m.Finish();
   EXPECT_TRUE(std::filesystem::exists(dir / "images" / "cam_000000.png"));
   EXPECT_TRUE(std::filesystem::exists(dir / "images" / "cam_000001_depth.tif"));
   const auto j = nlohmann::json::parse(ReadTextFile(dir / "images" / "cam_000001.json"));

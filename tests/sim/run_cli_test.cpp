@@ -138,7 +138,7 @@ TEST(RunCli, BadInputIsOneClearErrorWithExitCode2) {
       {"site: {lat_deg: 0.0, lon_deg: 23.5}\n", "", "'site': missing required key"},
       {"pdi: {altitude_m: 19300}", "pdi: {altitude_m: 19300, colour: red}",
        "pdi.colour': unknown key"},
-      {"perfect_nav: true", "perfect_nav: true\nsurprise: 1", "surprise': unknown key"},
+      {"nav: {mode: perfect}", "nav: {mode: perfect}\nsurprise: 1", "surprise': unknown key"},
   };
   for (const auto& c : cases) {
     const fs::path sc = Variant(dir, c.from, c.to);
