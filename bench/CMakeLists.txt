@@ -21,3 +21,5 @@ trnsim_add_bench(sensors SOURCES sensors_bench.cpp LIBS trnsim::sensors)
 trnsim_add_bench(lidar SOURCES lidar_bench.cpp LIBS trnsim::sensors embree)
 # --- camera benchmarks ---
 trnsim_add_bench(camera SOURCES camera_bench.cpp LIBS trnsim::render)
+# --- imu benchmarks ---
+trnsim_add_bench(imu SOURCES imu_bench.cpp LIBS trnsim::sensors)

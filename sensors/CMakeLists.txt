@@ -17,10 +17,15 @@ set(TRNSIM_SENSORS_LIDAR_SOURCES
 set(TRNSIM_SENSORS_CAMERA_SOURCES
   camera.cpp
 )
+# --- inertial measurement unit (imu area) ---
+set(TRNSIM_SENSORS_IMU_SOURCES
+  imu.cpp
+)
 trnsim_add_library(sensors
   ${TRNSIM_SENSORS_DESCENT_SOURCES}
   ${TRNSIM_SENSORS_LIDAR_SOURCES}
   ${TRNSIM_SENSORS_CAMERA_SOURCES}
+  ${TRNSIM_SENSORS_IMU_SOURCES}
 )
 target_link_libraries(trnsim_sensors PUBLIC trnsim::render trnsim::env trnsim::core)
 # --- camera (camera area): JSON sidecars ---

@@ -9,3 +9,5 @@ trnsim_add_test(lidar_sensors
   LIBS trnsim::sensors)
 # --- camera (camera area) ---
 trnsim_add_test(camera SOURCES camera_test.cpp LIBS trnsim::sensors nlohmann_json::nlohmann_json)
+# --- inertial measurement unit (imu area) ---
+trnsim_add_test(imu SOURCES imu_test.cpp LIBS trnsim::sensors)
