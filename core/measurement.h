@@ -40,11 +40,11 @@ struct MeasurementHeader {
 };
 
 struct ImuMeasurement : MeasurementHeader {
-  double dt_s = 0.0;  ///< sample interval
-  Eigen::Vector3d f_B_mps2 = Eigen::Vector3d::Zero();      ///< specific force in B
-  Eigen::Vector3d w_IB_B_radps = Eigen::Vector3d::Zero();  ///< rate of B w.r.t. I, in B
-  Eigen::Vector3d dv_B_mps = Eigen::Vector3d::Zero();      ///< velocity increment over dt
-  Eigen::Vector3d dtheta_B_rad = Eigen::Vector3d::Zero();  ///< angle increment over dt
+  double dt_s = 0.0;                                           ///< sample interval
+  Eigen::Vector3d f_B_mps2 = Eigen::Vector3d::Zero();          ///< specific force in B
+  Eigen::Vector3d w_IB_B_radps = Eigen::Vector3d::Zero();      ///< rate of B w.r.t. I, in B
+  Eigen::Vector3d dv_B_mps = Eigen::Vector3d::Zero();          ///< velocity increment over dt
+  Eigen::Vector3d dtheta_B_rad = Eigen::Vector3d::Zero();      ///< angle increment over dt
   Eigen::Vector3d accel_sigma_mps2 = Eigen::Vector3d::Zero();  ///< white-noise 1-sigma
   Eigen::Vector3d gyro_sigma_radps = Eigen::Vector3d::Zero();  ///< white-noise 1-sigma
 };
@@ -52,8 +52,8 @@ struct ImuMeasurement : MeasurementHeader {
 struct AltimeterMeasurement : MeasurementHeader {
   double range_m = std::numeric_limits<double>::quiet_NaN();
   double sigma_m = std::numeric_limits<double>::quiet_NaN();  ///< noise 1-sigma at this range
-  Eigen::Vector3d dir_B = Eigen::Vector3d::UnitZ();  ///< unit beam direction in B
-  Eigen::Vector3d dir_M = Eigen::Vector3d::UnitZ();  ///< unit beam direction in M
+  Eigen::Vector3d dir_B = Eigen::Vector3d::UnitZ();           ///< unit beam direction in B
+  Eigen::Vector3d dir_M = Eigen::Vector3d::UnitZ();           ///< unit beam direction in M
 };
 
 struct VelocimeterMeasurement : MeasurementHeader {

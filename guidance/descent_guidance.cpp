@@ -254,8 +254,7 @@ RetargetResult DescentGuidance::Retarget(const Eigen::Vector2d& site_en_L, doubl
             ? limits_.exhaust_velocity_mps * std::log(nav.mass_kg / limits_.dry_mass_kg)
             : 0.0;
     res.propellant_available_kg = std::max(nav.mass_kg - limits_.dry_mass_kg, 0.0);
-    res.propellant_required_kg =
-        nav.mass_kg * (1.0 - std::exp(-dv / limits_.exhaust_velocity_mps));
+    res.propellant_required_kg = nav.mass_kg * (1.0 - std::exp(-dv / limits_.exhaust_velocity_mps));
   } else {
     res.delta_v_available_mps = inf;
     res.propellant_available_kg = inf;

@@ -60,10 +60,11 @@ struct VerticalDescentDesign {
   double start_height_m = 97.0;
   double deceleration_mps2 = 0.1;
   double touchdown_speed_mps = 0.8;
-  /// The engine is cut when the estimated height above the site falls
-  /// through this value (touchdown detection); the truth touchdown ends the
-  /// dynamics in any case.
-  double cutoff_height_m = 0.0;
+  /// Touchdown detection: the engine is cut when the estimated height above
+  /// the site falls through this value, unless the truth touchdown (contact)
+  /// came first. Below zero, so that navigation and map errors of less than
+  /// this much end in contact at the design speed rather than a drop.
+  double cutoff_height_m = -1.0;
   double velocity_gain_per_s = 0.5;
   double horizontal_bandwidth_radps = 0.4;
   double horizontal_damping = 1.0;
@@ -112,14 +113,14 @@ struct GuidanceCommand {
 /// The new site is applied only when it is reachable.
 struct RetargetResult {
   bool accepted = false;
-  std::string reason;                   ///< why not, when not accepted
+  std::string reason;                                   ///< why not, when not accepted
   Eigen::Vector2d site_en_L = Eigen::Vector2d::Zero();  ///< requested site, East/North in L [m]
-  double site_height_m = 0.0;           ///< its terrain height (onboard map)
-  double delta_v_required_mps = 0.0;    ///< rest of the approach plus the vertical descent
-  double delta_v_available_mps = 0.0;   ///< ve ln(m / m_dry)
+  double site_height_m = 0.0;                           ///< its terrain height (onboard map)
+  double delta_v_required_mps = 0.0;   ///< rest of the approach plus the vertical descent
+  double delta_v_available_mps = 0.0;  ///< ve ln(m / m_dry)
   double propellant_required_kg = 0.0;
   double propellant_available_kg = 0.0;
-  double peak_throttle_demand = 0.0;    ///< of the new approach plan
+  double peak_throttle_demand = 0.0;  ///< of the new approach plan
   std::string BriefReport() const;
 };
 

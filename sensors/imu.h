@@ -66,6 +66,7 @@
 #include <string>
 
 #include "core/config.h"
+#include "core/measurement.h"
 #include "core/rng.h"
 #include "core/sim_time.h"
 
@@ -141,22 +142,12 @@ struct ImuErrors {
   Eigen::Vector3d gyro_total_bias_radps() const { return gyro_bias_radps + gyro_bias_drift_radps; }
 };
 
-/// One IMU sample: measured values only.
-struct ImuMeasurement {
-  SimTime t;          ///< end of the sample interval
-  double dt_s = 0.0;  ///< length of the interval (t - previous t; the period for the first)
-  Eigen::Vector3d f_B_mps2 = Eigen::Vector3d::Zero();      ///< specific force rel. to I, in B
-  Eigen::Vector3d w_IB_B_radps = Eigen::Vector3d::Zero();  ///< angular rate of B rel. to I, in B
-  Eigen::Vector3d dv_B_mps = Eigen::Vector3d::Zero();      ///< delta-velocity over the interval
-  Eigen::Vector3d dtheta_B_rad = Eigen::Vector3d::Zero();  ///< delta-angle over the interval
-  /// 1-sigma per-sample white noise of f_B_mps2 and w_IB_B_radps per axis:
-  /// N / sqrt(dt), with the quantisation noise (LSB / dt) / sqrt(12) added in
-  /// quadrature when quantisation is on. Bias, scale factor and misalignment
-  /// are not included: they are states for the filter (ImuSigmas).
-  Eigen::Vector3d accel_sigma_mps2 = Eigen::Vector3d::Zero();
-  Eigen::Vector3d gyro_sigma_radps = Eigen::Vector3d::Zero();
-  bool valid = true;  ///< always true (no saturation or dropout model)
-};
+// ImuMeasurement (core/measurement.h): t is the end of the sample interval, dt_s
+// its length (t - previous t; the period for the first); accel_sigma_mps2 and
+// gyro_sigma_radps are the per-sample white noise N / sqrt(dt), with the
+// quantisation noise (LSB / dt) / sqrt(12) added in quadrature when
+// quantisation is on. Bias, scale factor and misalignment are not included:
+// they are states for the filter (ImuSigmas).
 
 class Imu {
  public:

@@ -3,6 +3,7 @@
 trnsim_add_library(sim
   flight.cpp
   flight_software.cpp
+  imu_model.cpp
   integrator.cpp
   run.cpp
   scenario.cpp

@@ -71,9 +71,8 @@ class CameraModel final : public ScheduledModel {
         index_ = std::make_unique<AtomicOutputFile>(out_dir_ / "sensors" / (name_ + ".csv"));
         index_->stream() << "t_s,valid,flag,valid_pixels,lit_pixels,image\n";
       }
-      index_->stream() << fmt::format("{:.6f},{},\"{}\",{},{},{}\n", f.t.seconds(),
-                                      f.valid ? 1 : 0, f.flag, f.valid_pixels, f.lit_pixels,
-                                      image);
+      index_->stream() << fmt::format("{:.6f},{},\"{}\",{},{},{}\n", f.t.seconds(), f.valid ? 1 : 0,
+                                      f.flag, f.valid_pixels, f.lit_pixels, image);
     }
     FrameMeasurement m;
     m.sensor = name_;

@@ -193,9 +193,9 @@ class Flight {
     dense_samplers_.reserve(dense_models_.size());
     for (size_t i = 0; i < dense_models_.size(); ++i) {
       ScheduledModel* m = dense_models_[i];
-      dense_samplers_.push_back(DenseSampler{
-          m->period().us(), m->period().us(),
-          [this, m](double ts, const SimState& s) { UpdateModel(m, ts, s); }});
+      dense_samplers_.push_back(
+          DenseSampler{m->period().us(), m->period().us(),
+                       [this, m](double ts, const SimState& s) { UpdateModel(m, ts, s); }});
     }
     samplers_.push_back(&traj_sampler_);
     for (DenseSampler& d : dense_samplers_) samplers_.push_back(&d);
@@ -473,8 +473,8 @@ class Flight {
       "propellant_depleted",
       [this](double, const SimState& s) { return s[6] - veh_.dry_mass_kg(); }, -1};
   const EventFunction ev_pdi_{
-      "pdi",
-      [this](double, const SimState& s) { return Altitude(s) - options_.pdi_altitude_m; }, -1};
+      "pdi", [this](double, const SimState& s) { return Altitude(s) - options_.pdi_altitude_m; },
+      -1};
   const EventFunction ev_periapsis_{
       "periapsis", [](double, const SimState& s) { return s.head<3>().dot(s.segment<3>(3)); }, +1};
 };
@@ -522,10 +522,9 @@ FlightResult Flight::Run(const FlightPlan& plan) {
 
   // --- approach -----------------------------------------------------------
   BeginPhase(FlightPhase::kApproach);
-  if (auto r = FlyGatedPhase(FlightPhase::kApproach,
-                             t_ + gcfg_.approach.duration_s + options_.max_overdue_s,
-                             "vertical_descent",
-                             "vertical-descent point not reached in the approach phase")) {
+  if (auto r = FlyGatedPhase(
+          FlightPhase::kApproach, t_ + gcfg_.approach.duration_s + options_.max_overdue_s,
+          "vertical_descent", "vertical-descent point not reached in the approach phase")) {
     return *r;
   }
   RecordEvent("vertical_descent");

@@ -43,8 +43,7 @@ GuidanceCommand FlightSoftware::Step(double t_s) {
   estimate_ = nav_.CalcEstimate(t_s);
   if (listener_) listener_(estimate_);
   const double h_site = guidance_.CalcHeightAboveSite(estimate_.p_MB_M);
-  if (pending_divert_ &&
-      (phase_ == FlightPhase::kBraking || phase_ == FlightPhase::kApproach) &&
+  if (pending_divert_ && (phase_ == FlightPhase::kBraking || phase_ == FlightPhase::kApproach) &&
       h_site <= pending_divert_->at_height_m) {
     const Eigen::Vector2d site = pending_divert_->site_en_L;
     pending_divert_.reset();
@@ -55,9 +54,10 @@ GuidanceCommand FlightSoftware::Step(double t_s) {
     if (!engine_cut_ && end <= 0.0) {
       engine_cut_ = true;
       engine_cutoff_time_s_ = t_s;
-      spdlog::info("touchdown detected at t = {:.2f} s (estimated height above the site "
-                   "{:.3f} m): engine cut-off",
-                   t_s, h_site);
+      spdlog::info(
+          "touchdown detected at t = {:.2f} s (estimated height above the site "
+          "{:.3f} m): engine cut-off",
+          t_s, h_site);
     }
   } else {
     phase_end_reached_ = end <= 0.0;

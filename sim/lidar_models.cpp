@@ -152,7 +152,9 @@ class PhasedModel : public ScheduledModel {
  public:
   PhasedModel(std::string name, double rate_hz, std::set<FlightPhase> phases,
               const std::filesystem::path& out_dir)
-      : name_(std::move(name)), phases_(std::move(phases)), period_(SimTime::PeriodOfRate(rate_hz)) {
+      : name_(std::move(name)),
+        phases_(std::move(phases)),
+        period_(SimTime::PeriodOfRate(rate_hz)) {
     if (!out_dir.empty()) {
       log_ = std::make_unique<AtomicOutputFile>(out_dir / "sensors" / (name_ + ".csv"));
     }
@@ -272,8 +274,8 @@ class LaserAltimeterModel final : public PhasedModel {
     std::string csv = fmt::format("{},{},{},{}", Num(s.t.seconds()), s.valid_beams,
                                   Num(truth_height), Num(s.measured_height_m));
     for (const LaserBeamSample& b : s.beams) {
-      csv += fmt::format(",{},{},{}", b.valid ? 1 : 0, Num(b.truth_range_m),
-                         Num(b.measured_range_m));
+      csv +=
+          fmt::format(",{},{},{}", b.valid ? 1 : 0, Num(b.truth_range_m), Num(b.measured_range_m));
     }
     WriteRow(csv + "\n");
 
@@ -354,8 +356,8 @@ void RegisterLidarModels(ScheduledModelRegistry* registry) {
                        const std::set<FlightPhase> phases =
                            ReadPhases(cfg, {"braking", "approach", "vertical_descent"});
                        cfg.Finish();
-                       return std::make_unique<DopplerLidarModel>(
-                           name, c, phases, ctx.out_dir, ctx.streams->Stream(name));
+                       return std::make_unique<DopplerLidarModel>(name, c, phases, ctx.out_dir,
+                                                                  ctx.streams->Stream(name));
                      });
   registry->Register("laser_altimeter",
                      [](const std::string& name, const ConfigNode& cfg,
@@ -369,8 +371,8 @@ void RegisterLidarModels(ScheduledModelRegistry* registry) {
                        const std::set<FlightPhase> phases =
                            ReadPhases(cfg, {"braking", "approach", "vertical_descent"});
                        cfg.Finish();
-                       return std::make_unique<LaserAltimeterModel>(
-                           name, c, phases, ctx.out_dir, ctx.streams->Stream(name));
+                       return std::make_unique<LaserAltimeterModel>(name, c, phases, ctx.out_dir,
+                                                                    ctx.streams->Stream(name));
                      });
 }
 

@@ -404,8 +404,8 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
     }
     js["diverts"] = d;
     if (td) {
-      const Eigen::Vector2d site = fr.diverts.back().accepted ? fr.diverts.back().site_en_L
-                                                                : Eigen::Vector2d::Zero();
+      const Eigen::Vector2d site =
+          fr.diverts.back().accepted ? fr.diverts.back().site_en_L : Eigen::Vector2d::Zero();
       js["touchdown"]["divert_site_error_m"] = Num((td->p_L.head<2>() - site).norm());
     }
   }

@@ -268,10 +268,10 @@ std::string FormatResolvedScenario(const ScenarioConfig& s) {
   out += fmt::format("name: {}\nseed: {}\nrun_index: {}\nnav: {{mode: {}}}\n", s.name, s.seed,
                      s.run_index, NavModeToString(s.nav_mode));
   if (s.onboard_map.dem.empty()) {
-    out += fmt::format("onboard_map: {{spacing_m: {}, bias_sigma_m: {}, noise_sigma_m: {}}}\n",
-                       FormatDouble(s.onboard_map.spacing_m),
-                       FormatDouble(s.onboard_map.bias_sigma_m),
-                       FormatDouble(s.onboard_map.noise_sigma_m));
+    out +=
+        fmt::format("onboard_map: {{spacing_m: {}, bias_sigma_m: {}, noise_sigma_m: {}}}\n",
+                    FormatDouble(s.onboard_map.spacing_m), FormatDouble(s.onboard_map.bias_sigma_m),
+                    FormatDouble(s.onboard_map.noise_sigma_m));
   } else {
     out += fmt::format("onboard_map: {{dem: \"{}\"}}\n", s.onboard_map.dem.string());
   }
@@ -333,8 +333,8 @@ std::string FormatResolvedScenario(const ScenarioConfig& s) {
       "horizontal_damping: {}}}\n",
       FormatDouble(vd.start_height_m), FormatDouble(vd.deceleration_mps2),
       FormatDouble(vd.touchdown_speed_mps), FormatDouble(vd.cutoff_height_m),
-      FormatDouble(vd.velocity_gain_per_s),
-      FormatDouble(vd.horizontal_bandwidth_radps), FormatDouble(vd.horizontal_damping));
+      FormatDouble(vd.velocity_gain_per_s), FormatDouble(vd.horizontal_bandwidth_radps),
+      FormatDouble(vd.horizontal_damping));
   out += fmt::format(
       "targeting:\n  periapsis_altitude_m: {}\n  solve_delta_v: {}\n  ignition_throttle: {}\n"
       "  peak_throttle: {}\n  max_braking_throttle: {}\n  max_iterations: {}\n"

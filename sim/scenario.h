@@ -6,20 +6,17 @@
 //   name: nominal_lsam
 //   seed: 1                      # RNG streams (core/rng.h)
 //   nav: {mode: perfect}         # the flight software's navigation source (nav/nav_source.h)
-//   onboard_map: {spacing_m: 60, bias_sigma_m: 0, noise_sigma_m: 0}   # env/onboard_map.h; or {dem: PATH}
-//   divert: {at_height_m: 500, site_en_m: [0, 100]}   # optional scripted divert (sim/flight.h)
-//   vehicle: ../vehicles/lsam.yaml
-//   site: {lat_deg: 0.0, lon_deg: 23.5}
-//   gravity: {model: builtin, degree: -1, targeting_degree: 8}   # point-mass | builtin | PATH.cof
-//   terrain: {...}               # env/terrain_stack.h; procedural layers default to the site
-//   orbit: {altitude_m: 100000, initial_phase_deg: 240}
-//   deorbit: {burn: impulsive, delta_v_mps: 18}                   # or burn: finite
-//   pdi: {altitude_m: 19300}
-//   guidance: {...}              # guidance/descent_guidance.h
-//   targeting: {...}             # sim/targeter.h
-//   sensors: {altimeter: {rate_hz: 5}, velocimeter: {rate_hz: 5}}
-//   output: {rate_hz: 1, terrain_map_half_width_m: 15000, terrain_map_points: 121}
-//   limits: {max_flight_time_s: 30000, max_touchdown_vertical_speed_mps: 3, ...}
+//   onboard_map: {spacing_m: 60, bias_sigma_m: 0, noise_sigma_m: 0}   # env/onboard_map.h; or {dem:
+//   PATH} divert: {at_height_m: 500, site_en_m: [0, 100]}   # optional scripted divert
+//   (sim/flight.h) vehicle: ../vehicles/lsam.yaml site: {lat_deg: 0.0, lon_deg: 23.5} gravity:
+//   {model: builtin, degree: -1, targeting_degree: 8}   # point-mass | builtin | PATH.cof terrain:
+//   {...}               # env/terrain_stack.h; procedural layers default to the site orbit:
+//   {altitude_m: 100000, initial_phase_deg: 240} deorbit: {burn: impulsive, delta_v_mps: 18} # or
+//   burn: finite pdi: {altitude_m: 19300} guidance: {...}              #
+//   guidance/descent_guidance.h targeting: {...}             # sim/targeter.h sensors: {altimeter:
+//   {rate_hz: 5}, velocimeter: {rate_hz: 5}} output: {rate_hz: 1, terrain_map_half_width_m: 15000,
+//   terrain_map_points: 121} limits: {max_flight_time_s: 30000, max_touchdown_vertical_speed_mps:
+//   3, ...}
 
 #include <filesystem>
 #include <optional>

@@ -9,6 +9,7 @@
 #include "sensors/sensor_log.h"
 #include "sensors/velocimeter.h"
 #include "sim/camera_model.h"
+#include "sim/imu_model.h"
 #include "sim/lidar_models.h"
 #include "sim/scheduler.h"
 
@@ -32,8 +33,8 @@ Eigen::Vector3d AltimeterBeamM(const AltimeterConfig& c, const KinematicState& t
   return -Ellipsoid::Moon().CalcRotationEnu(g.lat_rad, g.lon_rad).col(2);
 }
 
-Measurement ToMeasurement(const std::string& name, const Altimeter& alt,
-                          const AltimeterSample& s, const KinematicState& truth) {
+Measurement ToMeasurement(const std::string& name, const Altimeter& alt, const AltimeterSample& s,
+                          const KinematicState& truth) {
   AltimeterMeasurement m;
   m.sensor = name;
   m.t = s.t;
@@ -126,6 +127,7 @@ ScheduledModelRegistry MakeDefaultModelRegistry() {
              });
   RegisterCameraModel(&r);  // sim/camera_model.h
   RegisterLidarModels(&r);  // sim/lidar_models.h
+  RegisterImuModel(&r);     // sim/imu_model.h
   return r;
 }
 

@@ -37,6 +37,8 @@ targeting:
 sensors:
   altimeter: {rate_hz: 5}
   velocimeter: {rate_hz: 5}
+  imu:                          # 100 Hz from the dense output, sensors/imu.csv
+    sensor: ../sensors/imu.yaml
   # --- lidar area ---
   hazard_lidar:
     type: flash_lidar

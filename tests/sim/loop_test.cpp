@@ -28,9 +28,9 @@ class LoopTest : public ::testing::Test {
     L_ = new LandingFrame(0.0, 23.5 * kDegToRadLocal);
     FlightSimulator tsim(World(), OrbitConfig{}, DescentGuidanceConfig{}, TargetingOptions());
     TargetingConfig tc;
-    const FlightPlan guess =
-        CalcInitialGuess(tsim, tc, *vehicle_, FlightOptions{}.pdi_altitude_m, gravity_->gm(),
-                         OrbitConfig{}.initial_phase_rad, DescentGuidanceConfig{}.approach.gate_range_m);
+    const FlightPlan guess = CalcInitialGuess(tsim, tc, *vehicle_, FlightOptions{}.pdi_altitude_m,
+                                              gravity_->gm(), OrbitConfig{}.initial_phase_rad,
+                                              DescentGuidanceConfig{}.approach.gate_range_m);
     plan_ = new TargetingResult(SolveFlightPlan(tsim, tc, guess, [](const std::string&) {}));
   }
   static void TearDownTestSuite() {
@@ -79,8 +79,8 @@ TEST_F(LoopTest, PerfectNavigationEstimateIsTruthAtEveryStep) {
   const FlightResult r = FlyWith([&](FlightSimulator& sim) {
     sim.set_estimate_recorder([&](const NavEstimate& e, const SimState& truth, FlightPhase) {
       times.push_back(e.t_s);
-      max_error = std::max(max_error, (e.p_MB_M - truth.head<3>()).norm() +
-                                          (e.v_MB_M - truth.segment<3>(3)).norm());
+      max_error = std::max(
+          max_error, (e.p_MB_M - truth.head<3>()).norm() + (e.v_MB_M - truth.segment<3>(3)).norm());
       all_valid = all_valid && e.valid;
       max_sigma = std::max(max_sigma, e.CalcThreeSigma().maxCoeff());
     });
@@ -118,17 +118,21 @@ TEST_F(LoopTest, GatesAndGuidanceUseTheEstimate) {
 }
 
 TEST_F(LoopTest, EngineIsCutAtTouchdownDetection) {
-  // The estimate is 0.5 m low: touchdown is detected 0.5 m above the ground,
-  // the engine is cut and the vehicle falls the rest: v = sqrt(0.8^2 + 2 g 0.5).
+  // The estimate is 1.5 m low: the estimated height reaches the cut-off
+  // height (-1 m) 0.5 m above the ground, the engine is cut and the vehicle
+  // falls the rest: v = sqrt(0.8^2 + 2 g 0.5).
   const FlightResult r = FlyWith([&](FlightSimulator& sim) {
-    sim.set_nav_error(InM(Eigen::Vector3d(0.0, 0.0, -0.5)), Eigen::Vector3d::Zero());
+    sim.set_nav_error(InM(Eigen::Vector3d(0.0, 0.0, -1.5)), Eigen::Vector3d::Zero());
   });
   const EventRecord* td = r.FindEvent("touchdown");
   ASSERT_NE(td, nullptr) << r.reason;
   ASSERT_TRUE(std::isfinite(r.engine_cutoff_time_s));
   EXPECT_LT(r.engine_cutoff_time_s, td->t_s);
   const double g = gravity_->gm() / std::pow(Ellipsoid::Moon().a(), 2);
-  EXPECT_NEAR(std::abs(td->v_L.z()), std::sqrt(0.8 * 0.8 + 2.0 * g * 0.5), 0.1);
+  // Detection at a step (0.1 s, 8 cm of descent) after the crossing: the drop
+  // is 0.4-0.5 m, from a descent speed at or below the 0.8 m/s design.
+  EXPECT_GT(std::abs(td->v_L.z()), std::sqrt(0.6 * 0.6 + 2.0 * g * 0.4));
+  EXPECT_LT(std::abs(td->v_L.z()), std::sqrt(0.8 * 0.8 + 2.0 * g * 0.5) + 0.01);
 }
 
 TEST_F(LoopTest, DivertsCrossRangeAndLandsOnTheNewSite) {

@@ -45,10 +45,10 @@ TEST(TickSchedule, CoprimeClocksMergeInTimeOrder) {
     if (due.size() > 1) ++both;
     for (size_t i : due) ++count[i];
   }
-  EXPECT_EQ(count[0], 100);     // 0.1 .. 10.0 s
-  EXPECT_EQ(count[1], 30);      // 10 s / 333333 us
-  EXPECT_EQ(count[2], 70);      // 10 s / 142857 us
-  EXPECT_EQ(both, 10);          // 333333 and 142857 us meet every 999999 us
+  EXPECT_EQ(count[0], 100);  // 0.1 .. 10.0 s
+  EXPECT_EQ(count[1], 30);   // 10 s / 333333 us
+  EXPECT_EQ(count[2], 70);   // 10 s / 142857 us
+  EXPECT_EQ(both, 10);       // 333333 and 142857 us meet every 999999 us
 }
 
 TEST(TickSchedule, InactiveClocksDoNotStopButStillAdvance) {
@@ -95,9 +95,9 @@ TEST(MeasurementBus, DeliversUpToTheStepInOrderToEverySubscriber) {
 }
 
 ConfigNode ScenarioWith(const std::string& extra) {
-  const std::string text = "vehicle: " +
-                           (testing::SourceDir() / "data/vehicles/lsam.yaml").string() +
-                           "\nsite: {lat_deg: 0, lon_deg: 23.5}\n" + extra;
+  const std::string text =
+      "vehicle: " + (testing::SourceDir() / "data/vehicles/lsam.yaml").string() +
+      "\nsite: {lat_deg: 0, lon_deg: 23.5}\n" + extra;
   return ConfigNode::LoadString(text, "scenario.yaml", testing::SourceDir());
 }
 
@@ -111,9 +111,9 @@ std::string ConfigErrorOf(const std::string& extra) {
 }
 
 TEST(Scenario, NavOnboardMapAndDivertBlocks) {
-  const ScenarioConfig s = LoadScenario(ScenarioWith(
-      "nav: {mode: perfect}\nonboard_map: {spacing_m: 90, noise_sigma_m: 0.5}\n"
-      "divert: {at_height_m: 400, site_en_m: [10, -20]}\n"));
+  const ScenarioConfig s = LoadScenario(
+      ScenarioWith("nav: {mode: perfect}\nonboard_map: {spacing_m: 90, noise_sigma_m: 0.5}\n"
+                   "divert: {at_height_m: 400, site_en_m: [10, -20]}\n"));
   EXPECT_EQ(s.nav_mode, NavMode::kPerfect);
   EXPECT_EQ(s.onboard_map.spacing_m, 90.0);
   EXPECT_EQ(s.onboard_map.noise_sigma_m, 0.5);
@@ -136,8 +136,7 @@ TEST(Scenario, BadFlightSoftwareBlocksNameTheKey) {
   EXPECT_NE(ConfigErrorOf("nav: {rate: 3}\n").find("nav.rate"), std::string::npos);
   EXPECT_NE(ConfigErrorOf("onboard_map: {noise_sigma_m: -1}\n").find("onboard_map.noise_sigma_m"),
             std::string::npos);
-  EXPECT_NE(ConfigErrorOf("divert: {at_height_m: 500, site_en_m: [1]}\n")
-                .find("divert.site_en_m"),
+  EXPECT_NE(ConfigErrorOf("divert: {at_height_m: 500, site_en_m: [1]}\n").find("divert.site_en_m"),
             std::string::npos);
   EXPECT_NE(ConfigErrorOf("divert: {at_height_m: 500}\n").find("divert.site_en_m"),
             std::string::npos);
