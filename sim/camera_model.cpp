@@ -147,20 +147,8 @@ void RegisterCameraModel(ScheduledModelRegistry* registry) {
                        cfg.Require("camera");
                        cfg.ReadPath("camera", &camera_path);
                        CameraConfig camera = LoadCameraConfigFile(camera_path);
-                       if (cfg.Has("rate_hz")) {
-                         cfg.Read("rate_hz", &camera.rate_hz);
-                         cfg.CheckRange("rate_hz", camera.rate_hz, 0.0, 1000.0, true);
-                       }
-                       std::vector<std::string> phase_names = {"braking", "approach"};
-                       cfg.Read("phases", &phase_names);
-                       std::set<FlightPhase> phases;
-                       for (const std::string& p : phase_names) {
-                         try {
-                           phases.insert(StringToFlightPhase(p));
-                         } catch (const std::invalid_argument& e) {
-                           cfg.Fail("phases", e.what());
-                         }
-                       }
+                       ReadModelRate(cfg, &camera.rate_hz);
+                       std::set<FlightPhase> phases = ReadModelPhases(cfg, {"braking", "approach"});
                        double max_height_m = 8000.0, az = 90.0 * kDegToRad, el = 20.0 * kDegToRad;
                        cfg.Read("max_height_m", &max_height_m);
                        cfg.CheckPositive("max_height_m", max_height_m);

@@ -94,20 +94,9 @@ void RegisterImuModel(ScheduledModelRegistry* registry) {
                          cfg.ReadPath("sensor", &p);
                          c = LoadImuConfigFile(p);
                        }
-                       if (cfg.Has("rate_hz")) {
-                         cfg.Read("rate_hz", &c.rate_hz);
-                         cfg.CheckRange("rate_hz", c.rate_hz, 0.0, 10000.0, true);
-                       }
-                       std::vector<std::string> names = {"braking", "approach", "vertical_descent"};
-                       cfg.Read("phases", &names);
-                       std::set<FlightPhase> phases;
-                       for (const std::string& p : names) {
-                         try {
-                           phases.insert(StringToFlightPhase(p));
-                         } catch (const std::invalid_argument& e) {
-                           cfg.Fail("phases", e.what());
-                         }
-                       }
+                       ReadModelRate(cfg, &c.rate_hz, 10000.0);
+                       const std::set<FlightPhase> phases =
+                           ReadModelPhases(cfg, {"braking", "approach", "vertical_descent"});
                        cfg.Finish();
                        return std::make_unique<ImuModel>(name, c, phases, ctx.out_dir,
                                                          ctx.streams->Stream(name));

@@ -19,19 +19,6 @@ namespace trnsim {
 
 namespace {
 
-std::set<FlightPhase> ReadPhases(const ConfigNode& cfg, std::vector<std::string> names) {
-  cfg.Read("phases", &names);
-  std::set<FlightPhase> phases;
-  for (const std::string& p : names) {
-    try {
-      phases.insert(StringToFlightPhase(p));
-    } catch (const std::invalid_argument& e) {
-      cfg.Fail("phases", e.what());
-    }
-  }
-  return phases;
-}
-
 std::string Num(double v) { return std::isfinite(v) ? FormatDouble(v) : "nan"; }
 
 // X_MS for nadir pointing: boresight along the local down at the vehicle,
@@ -316,11 +303,8 @@ void RegisterLidarModels(ScheduledModelRegistry* registry) {
                         const ModelBuildContext& ctx) -> std::unique_ptr<ScheduledModel> {
                        cfg.MarkUsed("type");
                        FlashLidarConfig c = LoadFlashLidarConfigFile(ReadSensorPath(cfg));
-                       if (cfg.Has("rate_hz")) {
-                         cfg.Read("rate_hz", &c.rate_hz);
-                         cfg.CheckRange("rate_hz", c.rate_hz, 0.0, 1000.0, true);
-                       }
-                       const std::set<FlightPhase> phases = ReadPhases(cfg, {"approach"});
+                       ReadModelRate(cfg, &c.rate_hz);
+                       const std::set<FlightPhase> phases = ReadModelPhases(cfg, {"approach"});
                        double max_height_m = 2000.0;
                        cfg.Read("max_height_m", &max_height_m);
                        cfg.CheckPositive("max_height_m", max_height_m);
@@ -349,12 +333,9 @@ void RegisterLidarModels(ScheduledModelRegistry* registry) {
                         const ModelBuildContext& ctx) -> std::unique_ptr<ScheduledModel> {
                        cfg.MarkUsed("type");
                        DopplerLidarConfig c = LoadDopplerLidarConfigFile(ReadSensorPath(cfg));
-                       if (cfg.Has("rate_hz")) {
-                         cfg.Read("rate_hz", &c.rate_hz);
-                         cfg.CheckRange("rate_hz", c.rate_hz, 0.0, 1000.0, true);
-                       }
+                       ReadModelRate(cfg, &c.rate_hz);
                        const std::set<FlightPhase> phases =
-                           ReadPhases(cfg, {"braking", "approach", "vertical_descent"});
+                           ReadModelPhases(cfg, {"braking", "approach", "vertical_descent"});
                        cfg.Finish();
                        return std::make_unique<DopplerLidarModel>(name, c, phases, ctx.out_dir,
                                                                   ctx.streams->Stream(name));
@@ -364,12 +345,9 @@ void RegisterLidarModels(ScheduledModelRegistry* registry) {
                         const ModelBuildContext& ctx) -> std::unique_ptr<ScheduledModel> {
                        cfg.MarkUsed("type");
                        LaserAltimeterConfig c = LoadLaserAltimeterConfigFile(ReadSensorPath(cfg));
-                       if (cfg.Has("rate_hz")) {
-                         cfg.Read("rate_hz", &c.rate_hz);
-                         cfg.CheckRange("rate_hz", c.rate_hz, 0.0, 1000.0, true);
-                       }
+                       ReadModelRate(cfg, &c.rate_hz);
                        const std::set<FlightPhase> phases =
-                           ReadPhases(cfg, {"braking", "approach", "vertical_descent"});
+                           ReadModelPhases(cfg, {"braking", "approach", "vertical_descent"});
                        cfg.Finish();
                        return std::make_unique<LaserAltimeterModel>(name, c, phases, ctx.out_dir,
                                                                     ctx.streams->Stream(name));

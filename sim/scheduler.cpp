@@ -36,6 +36,25 @@ std::vector<std::unique_ptr<ScheduledModel>> ScheduledModelRegistry::MakeModels(
   return models;
 }
 
+std::set<FlightPhase> ReadModelPhases(const ConfigNode& cfg, std::vector<std::string> defaults) {
+  cfg.Read("phases", &defaults);
+  std::set<FlightPhase> phases;
+  for (const std::string& p : defaults) {
+    try {
+      phases.insert(StringToFlightPhase(p));
+    } catch (const std::invalid_argument& e) {
+      cfg.Fail("phases", e.what());
+    }
+  }
+  return phases;
+}
+
+void ReadModelRate(const ConfigNode& cfg, double* rate_hz, double max_hz) {
+  if (!cfg.Has("rate_hz")) return;
+  cfg.Read("rate_hz", rate_hz);
+  cfg.CheckRange("rate_hz", *rate_hz, 0.0, max_hz, true);
+}
+
 int64_t NextMultiple(int64_t t_us, int64_t period_us) {
   // Floor division (t_us may be negative), then the next multiple.
   int64_t k = t_us / period_us;

@@ -39,6 +39,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -119,6 +120,13 @@ class ScheduledModelRegistry {
  private:
   std::map<std::string, ScheduledModelFactory> factories_;
 };
+
+/// Reads a model block's `phases` (a list of phase names; `defaults` when the
+/// key is absent). ConfigError naming the key for an unknown phase.
+std::set<FlightPhase> ReadModelPhases(const ConfigNode& cfg, std::vector<std::string> defaults);
+/// Reads a model block's optional `rate_hz` override into *rate_hz, checked
+/// to lie in (0, max_hz].
+void ReadModelRate(const ConfigNode& cfg, double* rate_hz, double max_hz = 1000.0);
 
 /// The registry with trnsim's built-in models: altimeter, velocimeter, imu,
 /// camera, flash_lidar, ndl, laser_altimeter.
