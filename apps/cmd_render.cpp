@@ -3,8 +3,13 @@
 //
 //   trnsim render --dem DEM.tif [--site LAT,LON] --pose "x y z roll pitch yaw"
 //                 --camera data/sensors/nav_camera.yaml [--sun-az DEG --sun-el DEG]
-//                 [--seed N] [--time-s T] --out DIR
-//   trnsim render --scenario S.yaml --times T1,T2,... [--camera CAM.yaml] --out DIR
+//                 [--seed N] [--time-s T] [--renderer egl|raycast|auto] --out DIR
+//   trnsim render --scenario S.yaml --times T1,T2,... [--camera CAM.yaml]
+//                 [--renderer egl|raycast|auto] --out DIR
+//
+// --renderer overrides the camera YAML's `renderer`. raycast renders through
+// an Embree scene of the terrain (the DEM at its native posts, or the
+// scenario's terrain stack as a run builds it); egl through a terrain mesh.
 //
 // The pose is X_LC: position in metres (East, North, Up of L) and roll, pitch,
 // yaw in degrees (render/scene_renderer.h MakeViewPoseInL: all zero looks
@@ -29,6 +34,7 @@
 #include "env/dem.h"
 #include "env/sun.h"
 #include "env/terrain_stack.h"
+#include "render/embree_scene.h"
 #include "sensors/camera.h"
 #include "sim/run.h"
 #include "sim/scenario.h"
@@ -48,8 +54,41 @@ struct RenderArgs {
   double time_s = 0.0;
   std::string scenario;
   std::string times;
+  std::string renderer;  ///< empty: the camera YAML's
   std::string out;
 };
+
+// The backend: --renderer when given, else the camera YAML's (auto probes EGL).
+CameraBackendChoice ChooseRenderBackend(const std::string& flag, CameraConfig* cfg) {
+  if (!flag.empty()) {
+    cfg->backend = StringToCameraBackend(flag);
+    if (cfg->backend != CameraBackend::kAuto) {
+      CameraBackendChoice choice{cfg->backend,
+                                 fmt::format("--renderer {} on the command line", flag)};
+      spdlog::info("camera {}: renderer {} ({})", cfg->name, flag, choice.reason);
+      return choice;
+    }
+  }
+  return ChooseCameraBackend(*cfg);
+}
+
+// The renderer of `choice`; `scene` receives the Embree scene of `terrain`
+// (built here, it must outlive the renderer) for the raycast backend.
+std::unique_ptr<SceneRenderer> MakeRenderer(const CameraConfig& cfg,
+                                            const CameraBackendChoice& choice,
+                                            const std::string& camera_path,
+                                            const TerrainSource& terrain, const LandingFrame& L,
+                                            std::unique_ptr<EmbreeScene>* scene) {
+  if (choice.backend == CameraBackend::kRayCast) {
+    *scene = std::make_unique<EmbreeScene>(terrain, PlanSceneLayers(terrain, L, {}));
+    spdlog::info("render: Embree scene {}", (*scene)->stats().BriefReport());
+  }
+  try {
+    return MakeCameraRenderer(cfg, choice, terrain, L, nullptr, scene->get());
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(camera_path, 0, "mesh", e.what());
+  }
+}
 
 void RenderSingle(const RenderArgs& a) {
   if (a.pose.empty()) throw UsageError("--pose \"x y z roll pitch yaw\" is required with --dem");
@@ -79,19 +118,9 @@ void RenderSingle(const RenderArgs& a) {
       "render: {} ({:.3g} m posts), site ({:.5f}, {:.5f}) deg, camera {:.1f} m above "
       "the terrain",
       dem->description(), dem->resolution_m(), lat * kRadToDeg, lon * kRadToDeg, h);
-  std::unique_ptr<SceneRenderer> renderer;
-  std::unique_ptr<RayCaster> caster;
-  if (cfg.backend == CameraBackend::kRayCast) {
-    throw ConfigError(a.camera, 0, "renderer",
-                      "trnsim render uses the EGL renderer (renderer: egl); the ray-cast backend "
-                      "is for trnsim run and the benchmarks");
-  }
-  try {
-    renderer = MakeCameraRenderer(cfg, *dem, L, nullptr, nullptr);
-  } catch (const std::invalid_argument& e) {
-    throw ConfigError(a.camera, 0, "mesh", e.what());
-  }
-  const Camera camera(cfg, std::move(renderer), *dem, L);
+  const CameraBackendChoice choice = ChooseRenderBackend(a.renderer, &cfg);
+  std::unique_ptr<EmbreeScene> scene;
+  const Camera camera(cfg, MakeRenderer(cfg, choice, a.camera, *dem, L, &scene), *dem, L, choice);
   Rng rng = RngStreams(a.seed, 0).Stream(cfg.name);
   const CameraFrame f = camera.CalcFrame(X_MC, to_sun_M, SimTime::FromSeconds(a.time_s), &rng);
   if (!f.valid) {
@@ -141,11 +170,12 @@ std::vector<TrajectoryRow> ReadTrajectory(const std::filesystem::path& path) {
 }
 
 void RenderAlongScenario(const std::string& scenario_path, const std::string& times_text,
-                         const std::string& camera_path, const std::string& out, uint64_t seed) {
+                         const std::string& camera_path, const std::string& renderer_flag,
+                         const std::string& out, uint64_t seed) {
   if (times_text.empty()) throw UsageError("--times T1,T2,... is required with --scenario");
   const std::vector<double> times = ParseNumbers(times_text, "--times", 0);
   const ScenarioConfig scenario = LoadScenarioFile(scenario_path);
-  const CameraConfig cfg = LoadCameraConfigFile(camera_path);
+  CameraConfig cfg = LoadCameraConfigFile(camera_path);
   const std::filesystem::path dir(out);
   // The trajectory: fly the scenario (its run folder goes to DIR/run).
   spdlog::info("render: flying {} for its trajectory (into {})", scenario_path,
@@ -154,13 +184,10 @@ void RenderAlongScenario(const std::string& scenario_path, const std::string& ti
   const std::vector<TrajectoryRow> traj = ReadTrajectory(dir / "run" / "trajectory.csv");
   const std::unique_ptr<TerrainStack> terrain = MakeTerrainStack(scenario.terrain);
   const LandingFrame L(scenario.site_lat_rad, scenario.site_lon_rad);
-  std::unique_ptr<SceneRenderer> renderer;
-  try {
-    renderer = MakeCameraRenderer(cfg, *terrain, L, nullptr, nullptr);
-  } catch (const std::invalid_argument& e) {
-    throw ConfigError(camera_path, 0, "mesh", e.what());
-  }
-  const Camera camera(cfg, std::move(renderer), *terrain, L);
+  const CameraBackendChoice choice = ChooseRenderBackend(renderer_flag, &cfg);
+  std::unique_ptr<EmbreeScene> scene;
+  const Camera camera(cfg, MakeRenderer(cfg, choice, camera_path, *terrain, L, &scene), *terrain, L,
+                      choice);
   const RngStreams streams(seed, scenario.run_index);
   int written = 0;
   for (size_t k = 0; k < times.size(); ++k) {
@@ -203,7 +230,7 @@ void RenderAlongScenario(const std::string& scenario_path, const std::string& ti
 void AddRenderCommand(CLI::App& app) {
   auto args = std::make_shared<RenderArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "render", "Render camera frames (headless EGL) of a DEM from a pose, or along a scenario");
+      "render", "Render camera frames (EGL or ray cast) of a DEM from a pose, or along a scenario");
   cmd->add_option("--dem", args->dem, "DEM (GeoTIFF, PDS, ISIS3) to render")
       ->check(CLI::ExistingFile);
   cmd->add_option("--site", args->site, "Landing-frame origin LAT,LON [deg] (default: DEM centre)");
@@ -220,11 +247,15 @@ void AddRenderCommand(CLI::App& app) {
   cmd->add_option("--scenario", args->scenario, "Scenario YAML (batch along its trajectory)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--times", args->times, "Frame times [s since the epoch], comma separated");
+  cmd->add_option("--renderer", args->renderer,
+                  "Camera backend: egl, raycast or auto (default: the camera YAML's renderer)")
+      ->check(CLI::IsMember({"egl", "raycast", "auto"}));
   cmd->add_option("--out", args->out, "Output folder")->required();
   cmd->callback([args] {
     if (!args->scenario.empty()) {
       if (!args->dem.empty()) throw UsageError("give either --dem or --scenario, not both");
-      RenderAlongScenario(args->scenario, args->times, args->camera, args->out, args->seed);
+      RenderAlongScenario(args->scenario, args->times, args->camera, args->renderer, args->out,
+                          args->seed);
       return;
     }
     if (args->dem.empty())

@@ -2,8 +2,11 @@
 // frames per second of the EGL renderer at 1024x1024 and 512x512 with sun
 // shadows, side by side in the same process with a bare EGL draw of the same
 // mesh (same level selection, culling, shadow pass and read-back, trivial
-// shaders), and the ray-cast reference image (Embree, one primary and one
-// shadow ray per pixel) of the same pose.
+// shaders), the ray-cast renderer (Embree packets, tiles per thread) of the
+// same pose at 1 and 2 threads and with 4 samples per pixel, and a baseline
+// ray-cast loop casting one ray at a time (CastRay per primary and per shadow
+// ray, rows split over 2 threads). Counters: cpu_ms is the process CPU time
+// per frame (all threads, getrusage), so ratios hold on a loaded machine.
 //
 // Terrain: an analytic 2 km x 2 km site (hills, 30 paraboloid craters) meshed
 // at 2 m posts (1M posts, 64-quad tiles); camera 1 km above the site,
@@ -13,9 +16,13 @@
 
 #include <benchmark/benchmark.h>
 
+#include <sys/resource.h>
+
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
+#include <thread>
 #include <vector>
 
 #include "core/frames.h"
@@ -88,16 +95,79 @@ RenderLighting Light() {
   return l;
 }
 
+double ProcessCpuSeconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_utime.tv_sec + u.ru_stime.tv_sec + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+// CPU milliseconds per iteration since `cpu0_s`.
+void SetCpuCounter(benchmark::State& state, double cpu0_s) {
+  state.counters["cpu_ms"] =
+      1e3 * (ProcessCpuSeconds() - cpu0_s) / std::max<double>(1.0, state.iterations());
+}
+
+// Baseline: one CastRay per primary and per shadow ray, rows over `threads`,
+// the same shading; the ray-cast renderer's output for samples_per_pixel 1
+// without shading normals.
+RenderedImage RenderOneRayAtATime(const RayCaster& caster, const RenderView& view,
+                                  const RenderLighting& lighting, int threads) {
+  RenderedImage img;
+  img.width = view.width;
+  img.height = view.height;
+  const size_t n = static_cast<size_t>(view.width) * view.height;
+  img.radiance.assign(n, 0.0f);
+  img.visibility.assign(n, 0.0f);
+  img.depth_m.assign(n, std::numeric_limits<float>::quiet_NaN());
+  const Eigen::Matrix3d R_MC = view.X_MC.linear();
+  const Eigen::Vector3d to_sun_M = lighting.to_sun_M.normalized();
+  auto rows = [&](int r0, int r1) {
+    for (int v = r0; v < r1; ++v) {
+      for (int u = 0; u < view.width; ++u) {
+        const Eigen::Vector3d d_C = view.CalcRayDirection_C(u, v);
+        Ray ray;
+        ray.origin_M = view.X_MC.translation();
+        ray.dir_M = R_MC * d_C;
+        const RayHit hit = caster.CastRay(ray);
+        const double depth = hit.range_m * d_C.z();
+        if (!hit.hit || !(depth >= view.near_m)) continue;
+        const size_t i = static_cast<size_t>(v) * view.width + u;
+        const Eigen::Vector3d normal = hit.normal_M.normalized();
+        double vis = normal.dot(to_sun_M) > 0.0 ? 1.0 : 0.0;
+        if (vis > 0.0 && lighting.shadows) {
+          Ray shadow;
+          shadow.origin_M = hit.p_MQ_M + std::max(0.02, 1e-5 * hit.range_m) * normal;
+          shadow.dir_M = to_sun_M;
+          if (caster.CastRay(shadow).hit) vis = 0.0;
+        }
+        img.depth_m[i] = static_cast<float>(depth);
+        img.visibility[i] = static_cast<float>(vis);
+        img.radiance[i] = static_cast<float>(CalcRadianceFactor(
+            lighting.photometry, lighting.photometry.albedo, normal, to_sun_M, -ray.dir_M, vis));
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 0; t < threads; ++t) {
+    pool.emplace_back(rows, view.height * t / threads, view.height * (t + 1) / threads);
+  }
+  for (std::thread& th : pool) th.join();
+  return img;
+}
+
 void BM_GlFrameWithShadows(benchmark::State& state) {
   BenchScene& s = Scene();
   const RenderView view = View(static_cast<int>(state.range(0)));
   const RenderLighting light = Light();
   int lit = 0;
+  s.gl->Render(view, light);  // warm
+  const double cpu0 = ProcessCpuSeconds();
   for (auto _ : state) {
     const RenderedImage img = s.gl->Render(view, light);
     lit = img.CountLit();
     benchmark::DoNotOptimize(img.radiance.data());
   }
+  SetCpuCounter(state, cpu0);
   state.counters["fps"] =
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["triangles"] = static_cast<double>(s.gl->last_stats().triangles);
@@ -115,20 +185,26 @@ void BM_BareEglDraw(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 
-void BM_RayCastReference(benchmark::State& state) {
+// Args: image size, threads, samples per pixel.
+void BM_RayCastFrame(benchmark::State& state) {
   BenchScene& s = Scene();
   const RenderView view = View(static_cast<int>(state.range(0)));
   const RenderLighting light = Light();
   RayCastRendererConfig rc;
-  rc.threads = 2;
+  rc.threads = static_cast<int>(state.range(1));
+  rc.samples_per_pixel = static_cast<int>(state.range(2));
   RayCastRenderer ref(*s.embree, Site(), nullptr, rc);
-  RenderedImage img;
+  RenderedImage img = ref.Render(view, light);  // warm
+  const double cpu0 = ProcessCpuSeconds();
   for (auto _ : state) {
     img = ref.Render(view, light);
     benchmark::DoNotOptimize(img.radiance.data());
   }
+  SetCpuCounter(state, cpu0);
   state.counters["fps"] =
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["lit_fraction"] = static_cast<double>(img.CountLit()) / (view.width * view.height);
+  if (rc.threads != 2 || rc.samples_per_pixel != 1) return;
   // Agreement of the EGL frame with this reference (same pose and lighting).
   const RenderedImage gl = s.gl->Render(view, light);
   double worst_depth = 0.0, sum2 = 0.0;
@@ -156,6 +232,20 @@ void BM_RayCastReference(benchmark::State& state) {
   state.counters["if_rms_rel"] = lit > 0 ? std::sqrt(sum2 / lit) : -1.0;
 }
 
+void BM_OneRayAtATime(benchmark::State& state) {
+  BenchScene& s = Scene();
+  const RenderView view = View(static_cast<int>(state.range(0)));
+  const RenderLighting light = Light();
+  RenderedImage img;
+  const double cpu0 = ProcessCpuSeconds();
+  for (auto _ : state) {
+    img = RenderOneRayAtATime(*s.embree, view, light, 2);
+    benchmark::DoNotOptimize(img.radiance.data());
+  }
+  SetCpuCounter(state, cpu0);
+  state.counters["lit_fraction"] = static_cast<double>(img.CountLit()) / (view.width * view.height);
+}
+
 BENCHMARK(BM_GlFrameWithShadows)->Arg(1024)->Arg(512)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_BareEglDraw)
     ->Args({1024, 1})
@@ -164,7 +254,14 @@ BENCHMARK(BM_BareEglDraw)
     ->Args({512, 0})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
-BENCHMARK(BM_RayCastReference)->Arg(1024)->Arg(512)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RayCastFrame)
+    ->Args({1024, 2, 1})
+    ->Args({1024, 1, 1})
+    ->Args({512, 2, 1})
+    ->Args({1024, 2, 4})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_OneRayAtATime)->Arg(1024)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 }  // namespace trnsim

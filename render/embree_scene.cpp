@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <span>
 #include <stdexcept>
 #include <thread>
 
@@ -63,10 +64,8 @@ std::vector<CellRect> Subtract(const std::vector<CellRect>& rects, const CellRec
       out.push_back(a);
       continue;
     }
-    const CellRect parts[4] = {{a.r0, r0, a.c0, a.c1},
-                               {r1, a.r1, a.c0, a.c1},
-                               {r0, r1, a.c0, c0},
-                               {r0, r1, c1, a.c1}};
+    const CellRect parts[4] = {
+        {a.r0, r0, a.c0, a.c1}, {r1, a.r1, a.c0, a.c1}, {r0, r1, a.c0, c0}, {r0, r1, c1, a.c1}};
     for (const CellRect& p : parts) {
       if (!p.empty()) out.push_back(p);
     }
@@ -97,8 +96,8 @@ struct Layer {
 
 struct Tile {
   int layer = 0;
-  int r0 = 0, c0 = 0;  // first post
-  int nr = 0, nc = 0;  // posts
+  int r0 = 0, c0 = 0;           // first post
+  int nr = 0, nc = 0;           // posts
   std::vector<LayerBox> finer;  // finer layers' boxes overlapping this tile
   bool has_holes = false;
   const Layer* layer_ptr = nullptr;
@@ -266,7 +265,8 @@ std::vector<SceneLayer> PlanSceneLayers(const TerrainSource& terrain, const Land
     // blended heights are sampled at them.
     const std::vector<TerrainLayerInfo> infos = stack->CalcLayerInfo();
     for (size_t i = 0; i < infos.size(); ++i) {
-      layers.push_back(LayerForSource(*infos[i].source, i == 0 ? "base" : "stack_" + std::to_string(i),
+      layers.push_back(LayerForSource(*infos[i].source,
+                                      i == 0 ? "base" : "stack_" + std::to_string(i),
                                       global_spacing_deg, max_posts_per_layer));
     }
   } else {
@@ -351,16 +351,18 @@ struct EmbreeScene::Impl {
   }
 
   void Build(std::vector<std::vector<double>> heights);
-  bool Refine(const Ray& ray, const Eigen::Vector3d& d, unsigned geom, float u, float v,
-              float tfar, const Eigen::Vector3f& ng, RayHit* hit) const;
+  bool Refine(const Ray& ray, const Eigen::Vector3d& d, unsigned geom, float u, float v, float tfar,
+              const Eigen::Vector3f& ng, RayHit* hit) const;
   bool SolveBilinear(const Layer& L, int r, int c, const Eigen::Vector3d& o,
                      const Eigen::Vector3d& d, double* s, double* a, double* b,
                      Eigen::Vector3d* n) const;
   bool SolveTriangles(const Layer& L, int r, int c, double fu, double fv, const Eigen::Vector3d& o,
                       const Eigen::Vector3d& d, double* s, Eigen::Vector3d* n, int* dr,
                       int* dc) const;
-  void CastRange(const std::vector<Ray>& rays, std::vector<RayHit>* hits, size_t begin,
-                 size_t end) const;
+  void CastRange(std::span<const Ray> rays, std::span<RayHit> hits,
+                 NormalDetail detail = NormalDetail::kGeometric) const;
+  Eigen::Vector3d CalcShadingNormal(unsigned geom, float u, float v) const;
+  void OccludedRange(std::span<const Ray> rays, std::span<uint8_t> occluded) const;
 };
 
 void EmbreeScene::Impl::Build(std::vector<std::vector<double>> heights) {
@@ -453,10 +455,9 @@ void EmbreeScene::Impl::Build(std::vector<std::vector<double>> heights) {
       if (ca > kTwoPi - 1e-12) ca = 0.0;
       ca /= g.dlon_rad;
       const double cb = ca + fb.lon_span / g.dlon_rad;
-      const CellRect hole_rect = {static_cast<int>(std::ceil(ra - 1e-9)),
-                                  static_cast<int>(std::floor(rb + 1e-9)),
-                                  static_cast<int>(std::ceil(ca - 1e-9)),
-                                  static_cast<int>(std::floor(cb + 1e-9))};
+      const CellRect hole_rect = {
+          static_cast<int>(std::ceil(ra - 1e-9)), static_cast<int>(std::floor(rb + 1e-9)),
+          static_cast<int>(std::ceil(ca - 1e-9)), static_cast<int>(std::floor(cb + 1e-9))};
       if (!hole_rect.empty()) rects = Subtract(rects, hole_rect);
     }
     const int tc = config.tile_cells;
@@ -507,9 +508,9 @@ void EmbreeScene::Impl::Build(std::vector<std::vector<double>> heights) {
     Tile& t = tiles[i];
     const Layer& L = layers[t.layer];
     RTCGeometry geom = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_GRID);
-    auto* vtx = static_cast<float*>(rtcSetNewGeometryBuffer(
-        geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-        static_cast<size_t>(t.nr) * t.nc));
+    auto* vtx = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0,
+                                                            RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+                                                            static_cast<size_t>(t.nr) * t.nc));
     for (int r = 0; r < t.nr; ++r) {
       for (int c = 0; c < t.nc; ++c) {
         const int R = t.r0 + r, C = t.c0 + c;
@@ -525,8 +526,8 @@ void EmbreeScene::Impl::Build(std::vector<std::vector<double>> heights) {
         out[2] = static_cast<float>(q.z());
       }
     }
-    auto* grid = static_cast<RTCGrid*>(
-        rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_GRID, 0, RTC_FORMAT_GRID, sizeof(RTCGrid), 1));
+    auto* grid = static_cast<RTCGrid*>(rtcSetNewGeometryBuffer(
+        geom, RTC_BUFFER_TYPE_GRID, 0, RTC_FORMAT_GRID, sizeof(RTCGrid), 1));
     grid->startVertexID = 0;
     grid->stride = static_cast<unsigned>(t.nc);
     grid->width = static_cast<unsigned short>(t.nc);
@@ -754,47 +755,86 @@ bool EmbreeScene::Impl::Refine(const Ray& ray, const Eigen::Vector3d& d, unsigne
   return ok;
 }
 
-void EmbreeScene::Impl::CastRange(const std::vector<Ray>& rays, std::vector<RayHit>* hits,
-                                  size_t begin, size_t end) const {
+namespace {
+
+// Loads ray k of a 16-wide packet (in G); false for a degenerate ray, which
+// stays inactive. `dir` receives the unit direction in M.
+bool LoadPacketRay(const Ray& ray, const Eigen::Vector3d& p_MG_M, size_t k, RTCRay16* r,
+                   Eigen::Vector3d* dir) {
+  const double dn = ray.dir_M.norm();
+  if (!(dn > 0) || !std::isfinite(dn) || !ray.origin_M.allFinite() || !(ray.max_range_m >= 0)) {
+    return false;
+  }
+  *dir = ray.dir_M / dn;
+  const Eigen::Vector3d og = ray.origin_M - p_MG_M;
+  r->org_x[k] = static_cast<float>(og.x());
+  r->org_y[k] = static_cast<float>(og.y());
+  r->org_z[k] = static_cast<float>(og.z());
+  r->dir_x[k] = static_cast<float>(dir->x());
+  r->dir_y[k] = static_cast<float>(dir->y());
+  r->dir_z[k] = static_cast<float>(dir->z());
+  r->tnear[k] = 0.0f;
+  // A little slack so the refinement can decide hits right at max range.
+  r->tfar[k] = std::isfinite(ray.max_range_m)
+                   ? static_cast<float>(ray.max_range_m * (1 + 1e-6) + 1e-3)
+                   : std::numeric_limits<float>::infinity();
+  r->time[k] = 0.0f;
+  r->mask[k] = 0xFFFFFFFFu;
+  r->id[k] = static_cast<unsigned>(k);
+  r->flags[k] = 0;
+  return true;
+}
+
+}  // namespace
+
+Eigen::Vector3d EmbreeScene::Impl::CalcShadingNormal(unsigned geom, float u, float v) const {
+  const Tile& t = tiles[geom];
+  const Layer& L = layers[t.layer];
+  const double cc = t.c0 + static_cast<double>(u) * (t.nc - 1);
+  const double rr = t.r0 + static_cast<double>(v) * (t.nr - 1);
+  const int c = std::clamp(static_cast<int>(cc), 0, L.cols - 2);
+  const int r = std::clamp(static_cast<int>(rr), 0, L.rows - 2);
+  const double fu = std::clamp(cc - c, 0.0, 1.0), fv = std::clamp(rr - r, 0.0, 1.0);
+  // Post normals by central differences (one-sided at the layer's edges) of
+  // the 4 x 4 posts around the cell (rows r-1..r+2, columns c-1..c+2; the
+  // four corners are not needed). The grid's handedness is the same for every
+  // post, so the interpolated normal is turned outward once.
+  Eigen::Vector3d V[4][4];
+  for (int i = 0; i < 4; ++i) {
+    for (int j = 0; j < 4; ++j) {
+      if ((i == 0 || i == 3) && (j == 0 || j == 3)) continue;
+      V[i][j] =
+          L.Vertex(std::clamp(r - 1 + i, 0, L.rows - 1), std::clamp(c - 1 + j, 0, L.cols - 1), e2);
+    }
+  }
+  // One-sided at the edges: clamping repeats the edge post, so the difference
+  // spans one post instead of two; normalization removes the scale.
+  auto post_normal = [&](int i, int j) {  // post (r - 1 + i, c - 1 + j), i, j in {1, 2}
+    return (V[i][j + 1] - V[i][j - 1]).cross(V[i + 1][j] - V[i - 1][j]).normalized();
+  };
+  Eigen::Vector3d n = (1 - fv) * ((1 - fu) * post_normal(1, 1) + fu * post_normal(1, 2)) +
+                      fv * ((1 - fu) * post_normal(2, 1) + fu * post_normal(2, 2));
+  if (n.dot(V[1][1]) < 0) n = -n;
+  return n.normalized();  // NaN when a post next to a hole has no height
+}
+
+void EmbreeScene::Impl::CastRange(std::span<const Ray> rays, std::span<RayHit> hits,
+                                  NormalDetail detail) const {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
   alignas(64) RTCRayHit16 rh;
   alignas(64) int valid[16];
   Eigen::Vector3d dirs[16];
-  for (size_t i0 = begin; i0 < end; i0 += 16) {
+  const size_t end = rays.size();
+  for (size_t i0 = 0; i0 < end; i0 += 16) {
     const size_t n = std::min<size_t>(16, end - i0);
     for (size_t k = 0; k < 16; ++k) {
-      if (k >= n) {
-        valid[k] = 0;
-        continue;
-      }
-      const Ray& ray = rays[i0 + k];
-      const double dn = ray.dir_M.norm();
-      (*hits)[i0 + k] = RayHit{};
-      if (!(dn > 0) || !std::isfinite(dn) || !ray.origin_M.allFinite() ||
-          !(ray.max_range_m >= 0)) {
-        valid[k] = 0;
-        continue;
-      }
+      valid[k] = 0;
+      if (k >= n) continue;
+      hits[i0 + k] = RayHit{};
+      if (!LoadPacketRay(rays[i0 + k], p_MG_M, k, &rh.ray, &dirs[k])) continue;
       valid[k] = -1;
-      dirs[k] = ray.dir_M / dn;
-      const Eigen::Vector3d og = ray.origin_M - p_MG_M;
-      rh.ray.org_x[k] = static_cast<float>(og.x());
-      rh.ray.org_y[k] = static_cast<float>(og.y());
-      rh.ray.org_z[k] = static_cast<float>(og.z());
-      rh.ray.dir_x[k] = static_cast<float>(dirs[k].x());
-      rh.ray.dir_y[k] = static_cast<float>(dirs[k].y());
-      rh.ray.dir_z[k] = static_cast<float>(dirs[k].z());
-      rh.ray.tnear[k] = 0.0f;
-      // A little slack so the refinement can decide hits right at max range.
-      rh.ray.tfar[k] = std::isfinite(ray.max_range_m)
-                           ? static_cast<float>(ray.max_range_m * (1 + 1e-6) + 1e-3)
-                           : std::numeric_limits<float>::infinity();
-      rh.ray.time[k] = 0.0f;
-      rh.ray.mask[k] = 0xFFFFFFFFu;
-      rh.ray.id[k] = static_cast<unsigned>(k);
-      rh.ray.flags[k] = 0;
       rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
       rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
     }
@@ -802,10 +842,39 @@ void EmbreeScene::Impl::CastRange(const std::vector<Ray>& rays, std::vector<RayH
     for (size_t k = 0; k < n; ++k) {
       if (valid[k] == 0 || rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) continue;
       const Ray& ray = rays[i0 + k];
-      RayHit& out = (*hits)[i0 + k];
+      RayHit& out = hits[i0 + k];
       Refine(ray, dirs[k], rh.hit.geomID[k], rh.hit.u[k], rh.hit.v[k], rh.ray.tfar[k],
              Eigen::Vector3f(rh.hit.Ng_x[k], rh.hit.Ng_y[k], rh.hit.Ng_z[k]), &out);
-      if (out.range_m > ray.max_range_m) out = RayHit{};
+      if (out.range_m > ray.max_range_m) {
+        out = RayHit{};
+      } else if (detail == NormalDetail::kShading) {
+        out.shading_normal_M = CalcShadingNormal(rh.hit.geomID[k], rh.hit.u[k], rh.hit.v[k]);
+      }
+    }
+  }
+}
+
+void EmbreeScene::Impl::OccludedRange(std::span<const Ray> rays,
+                                      std::span<uint8_t> occluded) const {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  alignas(64) RTCRay16 r;
+  alignas(64) int valid[16];
+  Eigen::Vector3d dir;
+  const size_t end = rays.size();
+  for (size_t i0 = 0; i0 < end; i0 += 16) {
+    const size_t n = std::min<size_t>(16, end - i0);
+    for (size_t k = 0; k < 16; ++k) {
+      valid[k] = 0;
+      if (k >= n) continue;
+      occluded[i0 + k] = 0;
+      if (LoadPacketRay(rays[i0 + k], p_MG_M, k, &r, &dir)) valid[k] = -1;
+    }
+    rtcOccluded16(valid, scene, &ctx, &r);
+    // Embree sets tfar to -inf for an occluded ray.
+    for (size_t k = 0; k < n; ++k) {
+      if (valid[k] != 0 && r.tfar[k] < 0.0f) occluded[i0 + k] = 1;
     }
   }
 }
@@ -823,9 +892,9 @@ EmbreeScene::EmbreeScene(const TerrainSource& terrain, std::vector<SceneLayer> l
     posts += static_cast<int64_t>(l.grid.rows) * l.grid.cols;
   }
   if (posts > config.max_posts) {
-    throw ConfigError("", 0, "scene.max_posts",
-                      std::to_string(posts) + " posts exceed max_posts " +
-                          std::to_string(config.max_posts));
+    throw ConfigError(
+        "", 0, "scene.max_posts",
+        std::to_string(posts) + " posts exceed max_posts " + std::to_string(config.max_posts));
   }
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<std::vector<double>> heights(layers.size());
@@ -864,7 +933,8 @@ EmbreeScene::EmbreeScene(std::vector<SceneLayer> layers, std::vector<std::vector
   }
   for (size_t k = 0; k < layers.size(); ++k) {
     if (heights[k].size() != static_cast<size_t>(layers[k].grid.rows) * layers[k].grid.cols) {
-      throw ConfigError("", 0, "scene.layers", "heights of '" + layers[k].name + "' have the wrong size");
+      throw ConfigError("", 0, "scene.layers",
+                        "heights of '" + layers[k].name + "' have the wrong size");
     }
   }
   impl_->specs = std::move(layers);
@@ -916,20 +986,34 @@ void EmbreeScene::CastRays(const std::vector<Ray>& rays, std::vector<RayHit>* hi
                            int num_threads) const {
   hits->resize(rays.size());
   constexpr size_t kChunk = 1024;  // rays per work item (a multiple of 16)
+  const std::span<const Ray> all_rays(rays);
+  const std::span<RayHit> all_hits(*hits);
   if (num_threads <= 1 || rays.size() <= kChunk) {
-    impl_->CastRange(rays, hits, 0, rays.size());
+    impl_->CastRange(all_rays, all_hits);
     return;
   }
   std::atomic<size_t> next{0};
   auto work = [&] {
     for (size_t b = next.fetch_add(kChunk); b < rays.size(); b = next.fetch_add(kChunk)) {
-      impl_->CastRange(rays, hits, b, std::min(rays.size(), b + kChunk));
+      const size_t n = std::min(kChunk, rays.size() - b);
+      impl_->CastRange(all_rays.subspan(b, n), all_hits.subspan(b, n));
     }
   };
   std::vector<std::thread> pool;
   for (int i = 1; i < num_threads; ++i) pool.emplace_back(work);
   work();
   for (std::thread& t : pool) t.join();
+}
+
+void EmbreeScene::CastRayBatch(std::span<const Ray> rays, std::span<RayHit> hits,
+                               NormalDetail detail) const {
+  TRNSIM_DEMAND(hits.size() == rays.size());
+  impl_->CastRange(rays, hits, detail);
+}
+
+void EmbreeScene::CalcOccludedBatch(std::span<const Ray> rays, std::span<uint8_t> occluded) const {
+  TRNSIM_DEMAND(occluded.size() == rays.size());
+  impl_->OccludedRange(rays, occluded);
 }
 
 void EmbreeScene::set_num_threads(int num_threads) {

@@ -46,6 +46,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -148,6 +149,15 @@ class EmbreeScene : public RayCaster {
   void CastRays(const std::vector<Ray>& rays, std::vector<RayHit>* hits) const override;
   /// Same with an explicit thread count (benchmarks).
   void CastRays(const std::vector<Ray>& rays, std::vector<RayHit>* hits, int num_threads) const;
+  /// Packets of 16 (rtcIntersect16) on the calling thread. kShading: the
+  /// shading normal is the bilinear interpolation, at Embree's hit in the cell,
+  /// of the four corner posts' normals (central differences of the posts);
+  /// NaN next to a hole.
+  void CastRayBatch(std::span<const Ray> rays, std::span<RayHit> hits,
+                    NormalDetail detail) const override;
+  /// Packets of 16 (rtcOccluded16) on the calling thread: any hit within
+  /// max_range_m, holes and finer-layer coverage filtered as for CastRay.
+  void CalcOccludedBatch(std::span<const Ray> rays, std::span<uint8_t> occluded) const override;
 
   /// Threads used by CastRays(rays, hits) from now on (>= 1).
   void set_num_threads(int num_threads);

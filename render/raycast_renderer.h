@@ -1,15 +1,34 @@
 #pragma once
-// Ray-cast reference renderer: one primary ray per pixel centre through any
-// RayCaster (the Embree scene or the ray-march reference), shading from the
-// same render/photometry functions the GLSL mirrors, and one shadow ray per
-// lit pixel toward the sun (a ray-cast shadow mask). It is the reference the
-// EGL renderer is tested against, and a backend of its own: on a CPU-only
-// machine with Embree it can outrun llvmpipe (REFERENCE.md).
+// Ray-cast camera renderer: primary rays through the pixels and shadow rays
+// toward the sun through any RayCaster (the run's Embree scene, or the
+// ray-march reference in tests), shaded by the same render/photometry
+// functions the EGL renderer's GLSL mirrors. It is the fast path on a
+// CPU-only machine (Embree packets outrun llvmpipe, docs/performance.md) and
+// the reference the EGL renderer is tested against. It uses no GL: it is
+// available in a build without EGL.
 //
-// Conventions: render/scene_renderer.h. The surface normal is the hit's
+// Work: the image is cut into tiles of tile_px x tile_px pixels, handed to
+// `threads` workers from a shared counter. Inside a tile the primary rays go
+// to RayCaster::CastRayBatch in runs of 16 covering 4 x 4 pixel blocks (one
+// Embree packet each), then the shadow rays of the lit samples, in the same
+// order, to RayCaster::CalcOccludedBatch. Every pixel is computed by one
+// worker from its own rays only, so the image is bit-identical whatever the
+// number of threads.
+//
+// Anti-aliasing: samples_per_pixel = k^2 (1, 4, 9 or 16) rays per pixel on a
+// stratified k x k grid at sub-pixel offsets ((i + 0.5) / k - 0.5); radiance
+// and sun visibility are the means over the k^2 samples (a sample that sees no
+// terrain adds 0). Depth (and whether the pixel sees terrain) always comes from
+// the ray through the pixel centre (one more primary ray when k is even), so
+// the depth map does not depend on samples_per_pixel.
+//
+// Conventions: render/scene_renderer.h. Shading uses the hit's
+// shading_normal_M (the posts' normals interpolated, as the EGL renderer
+// interpolates its vertex normals) where the caster gives one, else its
 // normal_M; the albedo is the AlbedoMap at the hit's (east, north) in L when a
 // map is given, else the hit's albedo when the caster has one, else the
-// photometry's constant.
+// photometry's constant. A shadow ray starts max(shadow_offset_min_m,
+// shadow_offset_rel * range) above the hit along its geometric normal.
 
 #include <memory>
 #include <string>
@@ -22,11 +41,17 @@
 namespace trnsim {
 
 struct RayCastRendererConfig {
-  /// Worker threads (rows are split among them); 0 = hardware concurrency.
+  /// Worker threads (tiles are shared among them); 0 = hardware concurrency.
   int threads = 0;
+  /// Rays per pixel for radiance and visibility: 1, 4, 9 or 16 (k x k grid).
+  int samples_per_pixel = 1;
+  /// Tile edge [pixels], a multiple of 4 in [4, 1024].
+  int tile_px = 32;
   /// Shadow-ray start offset along the normal: max(min_m, rel * range).
   double shadow_offset_min_m = 0.02;
   double shadow_offset_rel = 1e-5;
+  /// Throws ConfigError naming the key (raycast.threads, raycast.samples_per_pixel...).
+  void Validate() const;
 };
 
 class RayCastRenderer final : public SceneRenderer {
@@ -35,7 +60,11 @@ class RayCastRenderer final : public SceneRenderer {
   RayCastRenderer(const RayCaster& caster, const LandingFrame& L, const AlbedoMap* albedo = nullptr,
                   RayCastRendererConfig config = {});
   RenderedImage Render(const RenderView& view, const RenderLighting& lighting) override;
-  std::string description() const override { return "ray-cast reference"; }
+  /// "ray cast (CPU, T threads, S samples/pixel)".
+  std::string description() const override;
+  const RayCastRendererConfig& config() const { return config_; }
+  /// Worker threads a Render() uses (config threads, or the hardware's).
+  int threads() const;
 
  private:
   const RayCaster& caster_;

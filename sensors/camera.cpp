@@ -1,8 +1,10 @@
 #include "sensors/camera.h"
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -10,6 +12,7 @@
 
 #include "core/errors.h"
 #include "core/output.h"
+#include "render/gl_renderer.h"
 #include "render/raycast_renderer.h"
 
 namespace trnsim {
@@ -54,13 +57,23 @@ Pose CameraMounting::X_BC() const {
 }
 
 std::string CameraBackendToString(CameraBackend backend) {
-  return backend == CameraBackend::kEgl ? "egl" : "raycast";
+  switch (backend) {
+    case CameraBackend::kEgl:
+      return "egl";
+    case CameraBackend::kRayCast:
+      return "raycast";
+    case CameraBackend::kAuto:
+      return "auto";
+  }
+  return "?";
 }
 
 CameraBackend StringToCameraBackend(std::string_view name) {
   if (name == "egl") return CameraBackend::kEgl;
   if (name == "raycast") return CameraBackend::kRayCast;
-  throw std::invalid_argument(fmt::format("unknown camera renderer '{}' (egl or raycast)", name));
+  if (name == "auto") return CameraBackend::kAuto;
+  throw ConfigError("", 0, "renderer",
+                    fmt::format("unknown camera renderer '{}' (egl, raycast or auto)", name));
 }
 
 // ---------------------------------------------------------------------------
@@ -138,9 +151,20 @@ CameraConfig LoadCameraConfig(const ConfigNode& node) {
     node.Read("renderer", &r);
     try {
       c.backend = StringToCameraBackend(r);
-    } catch (const std::invalid_argument& ex) {
-      node.Fail("renderer", ex.what());
+    } catch (const ConfigError&) {
+      node.Fail("renderer", fmt::format("unknown camera renderer '{}' (egl, raycast or auto)", r));
     }
+  }
+  {
+    const ConfigNode rc = node.Child("raycast");
+    rc.Read("samples_per_pixel", &c.raycast.samples_per_pixel);
+    const int spp = c.raycast.samples_per_pixel;
+    if (spp != 1 && spp != 4 && spp != 9 && spp != 16) {
+      rc.Fail("samples_per_pixel", "must be 1, 4, 9 or 16 (a k x k grid of rays per pixel)");
+    }
+    rc.Read("threads", &c.raycast.threads);
+    rc.CheckRange("threads", c.raycast.threads, 0, 1024);
+    rc.Finish();
   }
   {
     const ConfigNode p = node.Child("photometry");
@@ -248,18 +272,72 @@ CameraIntrinsics CalcIntrinsics(const CameraConfig& c) {
 // Renderer
 // ---------------------------------------------------------------------------
 
+bool IsSoftwareGlRenderer(std::string_view egl_description) {
+  std::string d(egl_description);
+  std::transform(d.begin(), d.end(), d.begin(),
+                 [](unsigned char ch) { return static_cast<char>(std::tolower(ch)); });
+  for (const char* name : {"llvmpipe", "softpipe", "swrast"}) {
+    if (d.find(name) != std::string::npos) return true;
+  }
+  return false;
+}
+
+CameraBackendChoice ChooseAutoCameraBackend(bool egl_available, const std::string& egl_probe) {
+  if (!egl_available) {
+    return {CameraBackend::kRayCast, fmt::format("auto: no EGL context ({})", egl_probe)};
+  }
+  if (IsSoftwareGlRenderer(egl_probe)) {
+    return {CameraBackend::kRayCast, fmt::format("auto: EGL renders in software ({})", egl_probe)};
+  }
+  return {CameraBackend::kEgl, fmt::format("auto: EGL runs on a hardware device ({})", egl_probe)};
+}
+
+CameraBackendChoice ChooseCameraBackend(const CameraConfig& config) {
+  CameraBackendChoice choice;
+  if (config.backend != CameraBackend::kAuto) {
+    choice = {config.backend, fmt::format("renderer: {} in the camera configuration",
+                                          CameraBackendToString(config.backend))};
+  } else if (!kHasEglRenderer) {
+    choice = {CameraBackend::kRayCast, "auto: trnsim was built without EGL"};
+  } else {
+    bool ok = true;
+    std::string probe;
+    try {
+      probe = DescribeEglContext(config.gl.platform);
+    } catch (const std::exception& e) {
+      ok = false;
+      probe = e.what();
+    }
+    choice = ChooseAutoCameraBackend(ok, probe);
+  }
+  spdlog::info("camera {}: renderer {} ({})", config.name, CameraBackendToString(choice.backend),
+               choice.reason);
+  return choice;
+}
+
+std::unique_ptr<SceneRenderer> MakeCameraRenderer(const CameraConfig& config,
+                                                  const CameraBackendChoice& choice,
+                                                  const TerrainSource& terrain,
+                                                  const LandingFrame& L, const AlbedoMap* albedo,
+                                                  const RayCaster* caster) {
+  TRNSIM_DEMAND(choice.backend != CameraBackend::kAuto);
+  if (choice.backend == CameraBackend::kRayCast) {
+    if (caster == nullptr) {
+      throw ConfigError("", 0, "renderer",
+                        "the raycast camera renderer needs a ray caster (the terrain's Embree "
+                        "scene) and none was given");
+    }
+    return std::make_unique<RayCastRenderer>(*caster, L, albedo, config.raycast);
+  }
+  const TerrainMesh mesh = TerrainMesh::Build(terrain, L, config.mesh);
+  return MakeGlRenderer(mesh, albedo, config.gl);
+}
+
 std::unique_ptr<SceneRenderer> MakeCameraRenderer(const CameraConfig& config,
                                                   const TerrainSource& terrain,
                                                   const LandingFrame& L, const AlbedoMap* albedo,
                                                   const RayCaster* caster) {
-  if (config.backend == CameraBackend::kRayCast) {
-    if (caster == nullptr) {
-      throw std::invalid_argument("the raycast camera renderer needs a RayCaster");
-    }
-    return std::make_unique<RayCastRenderer>(*caster, L, albedo);
-  }
-  const TerrainMesh mesh = TerrainMesh::Build(terrain, L, config.mesh);
-  return MakeGlRenderer(mesh, albedo, config.gl);
+  return MakeCameraRenderer(config, ChooseCameraBackend(config), terrain, L, albedo, caster);
 }
 
 // ---------------------------------------------------------------------------
@@ -300,13 +378,20 @@ void GaussianBlur(std::vector<float>* img, int w, int h, double sigma) {
 }  // namespace
 
 Camera::Camera(CameraConfig config, std::unique_ptr<SceneRenderer> renderer,
-               const TerrainSource& terrain, const LandingFrame& L)
+               const TerrainSource& terrain, const LandingFrame& L, CameraBackendChoice choice)
     : config_(std::move(config)),
       intrinsics_(CalcIntrinsics(config_)),
       renderer_(std::move(renderer)),
       terrain_(terrain),
-      frame_(L) {
+      frame_(L),
+      choice_(std::move(choice)) {
   if (!renderer_) throw std::invalid_argument("Camera needs a renderer");
+  if (choice_.reason.empty()) {
+    choice_.backend = dynamic_cast<const RayCastRenderer*>(renderer_.get()) != nullptr
+                          ? CameraBackend::kRayCast
+                          : CameraBackend::kEgl;
+    choice_.reason = "renderer given to the camera";
+  }
 }
 
 CameraFrame Camera::CalcFrame(const Pose& X_MC, const Eigen::Vector3d& to_sun_M, SimTime t,
@@ -319,6 +404,7 @@ CameraFrame Camera::CalcFrame(const Pose& X_MC, const Eigen::Vector3d& to_sun_M,
   f.intrinsics = K;
   f.bits = config_.bits;
   f.renderer = renderer_->description();
+  f.renderer_reason = choice_.reason;
   const size_t n = static_cast<size_t>(K.width) * K.height;
   f.dn = {K.width, K.height, std::vector<uint16_t>(n, 0)};
   f.depth_m = {K.width, K.height, std::vector<float>(n, std::numeric_limits<float>::quiet_NaN())};
@@ -501,6 +587,11 @@ std::string Camera::CalcSidecarJson(const CameraFrame& f) const {
   j["valid_pixels"] = f.valid_pixels;
   j["lit_pixels"] = f.lit_pixels;
   j["renderer"] = f.renderer;
+  j["renderer_backend"] = CameraBackendToString(choice_.backend);
+  j["renderer_reason"] = f.renderer_reason;
+  if (choice_.backend == CameraBackend::kRayCast) {
+    j["raycast"] = {{"samples_per_pixel", config_.raycast.samples_per_pixel}};
+  }
   return j.dump(2) + "\n";
 }
 

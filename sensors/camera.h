@@ -14,6 +14,12 @@
 //   x_d = x radial + 2 p1 x y + p2 (r^2 + 2 x^2),
 //   y_d = y radial + p1 (r^2 + 2 y^2) + 2 p2 x y,
 //   u = fx x_d + cx, v = fy y_d + cy.
+// Renderer: `egl` rasterizes a TerrainMesh with OpenGL (render/gl_renderer.h),
+// `raycast` casts packets of rays through a RayCaster, in practice the run's
+// Embree scene (render/raycast_renderer.h); `auto` takes raycast when EGL
+// renders in software (Mesa llvmpipe or softpipe) or is absent, and EGL on a
+// hardware device. Both give the ideal frame below; the camera chain after it
+// (distortion, PSF, exposure, noise, quantization) is the same.
 // A distorted frame is resampled from an ideal render that covers the whole
 // distorted field (radiance bilinear, depth from the nearest ideal pixel).
 //
@@ -27,7 +33,8 @@
 //   distortion {k1, k2, k3, p1, p2}, bits, exposure {time_s,
 //   signal_e_per_s_at_unit_if, full_well_e, read_noise_e, dark_current_e_per_s,
 //   black_level_dn}, psf_sigma_px, noise, near_m, shadows, renderer (egl |
-//   raycast), photometry {model, albedo, ambient, hapke {w, b0, h, b}},
+//   raycast | auto), raycast {samples_per_pixel (1, 4, 9, 16), threads},
+//   photometry {model, albedo, ambient, hapke {w, b0, h, b}},
 //   mesh {half_width_m, finest_spacing_m, tile_quads, detail_radius_m},
 //   gl {platform, shadow_map_size, lod_pixels}, gpu_memory_budget_mb,
 //   mounting {position_m, rpy_deg}.
@@ -49,6 +56,7 @@
 #include "render/image_io.h"
 #include "render/photometry.h"
 #include "render/ray_caster.h"
+#include "render/raycast_renderer.h"
 #include "render/scene_renderer.h"
 #include "render/terrain_mesh.h"
 
@@ -80,9 +88,9 @@ struct CameraIntrinsics {
   Eigen::Vector2d Project(const Eigen::Vector3d& p_C) const;
 };
 
-enum class CameraBackend { kEgl, kRayCast };
+enum class CameraBackend { kEgl, kRayCast, kAuto };
 std::string CameraBackendToString(CameraBackend backend);
-/// "egl" or "raycast"; throws std::invalid_argument.
+/// "egl", "raycast" or "auto"; throws ConfigError (key "renderer") otherwise.
 CameraBackend StringToCameraBackend(std::string_view name);
 
 struct CameraExposureConfig {
@@ -124,6 +132,7 @@ struct CameraConfig {
   double near_m = 0.5;
   bool shadows = true;
   CameraBackend backend = CameraBackend::kEgl;
+  RayCastRendererConfig raycast;  ///< used by the raycast backend
   PhotometryConfig photometry;
   TerrainMeshConfig mesh;
   GlRendererConfig gl;
@@ -154,12 +163,40 @@ struct CameraFrame {
   int lit_pixels = 0;
   bool valid = true;
   std::string flag;
-  std::string renderer;
+  std::string renderer;         ///< the renderer's description (backend and device)
+  std::string renderer_reason;  ///< why this backend (CameraBackendChoice::reason)
 };
 
-/// Builds the renderer `config.backend` names: EGL over a TerrainMesh of
-/// `terrain` around L (GPU memory budget enforced), or the ray-cast reference
-/// over `caster` (required then; must outlive the renderer).
+/// The backend a camera renders with and why ("renderer: raycast in the camera
+/// configuration", "auto: EGL renders in software (...llvmpipe...)").
+struct CameraBackendChoice {
+  CameraBackend backend = CameraBackend::kEgl;  ///< never kAuto
+  std::string reason;
+};
+
+/// True when an EGL context description names a software rasterizer (Mesa
+/// llvmpipe, softpipe or swrast).
+bool IsSoftwareGlRenderer(std::string_view egl_description);
+
+/// The rule of `auto` given what probing EGL gave: its context description, or
+/// (egl_available false) why no context could be made.
+CameraBackendChoice ChooseAutoCameraBackend(bool egl_available, const std::string& egl_probe);
+
+/// Resolves config.backend: egl and raycast as asked; auto probes EGL once
+/// (DescribeEglContext with config.gl.platform) and applies ChooseAutoCameraBackend.
+/// Logs the choice and its reason at info level.
+CameraBackendChoice ChooseCameraBackend(const CameraConfig& config);
+
+/// Builds the renderer of `choice.backend`: EGL over a TerrainMesh of
+/// `terrain` around L (GPU memory budget enforced), or the ray-cast renderer
+/// (config.raycast) over `caster` (required then: ConfigError "renderer" when
+/// null; must outlive the renderer).
+std::unique_ptr<SceneRenderer> MakeCameraRenderer(const CameraConfig& config,
+                                                  const CameraBackendChoice& choice,
+                                                  const TerrainSource& terrain,
+                                                  const LandingFrame& L, const AlbedoMap* albedo,
+                                                  const RayCaster* caster);
+/// Same with ChooseCameraBackend(config).
 std::unique_ptr<SceneRenderer> MakeCameraRenderer(const CameraConfig& config,
                                                   const TerrainSource& terrain,
                                                   const LandingFrame& L, const AlbedoMap* albedo,
@@ -168,8 +205,10 @@ std::unique_ptr<SceneRenderer> MakeCameraRenderer(const CameraConfig& config,
 class Camera {
  public:
   /// `terrain` must outlive the camera (used for the below-terrain check).
+  /// `choice` goes into every frame's sidecar; when its reason is empty the
+  /// backend is read off the renderer and the reason says it was given.
   Camera(CameraConfig config, std::unique_ptr<SceneRenderer> renderer, const TerrainSource& terrain,
-         const LandingFrame& L);
+         const LandingFrame& L, CameraBackendChoice choice = {});
 
   /// Renders and exposes one frame at pose X_MC; `rng` supplies the noise
   /// (ignored when config.noise is false).
@@ -182,13 +221,14 @@ class Camera {
   }
 
   /// The sidecar (JSON text): time, pose X_MC (and X_LC), intrinsics, sun,
-  /// exposure, validity.
+  /// exposure, validity, renderer (description, backend and the reason for it).
   std::string CalcSidecarJson(const CameraFrame& frame) const;
 
   const CameraConfig& config() const { return config_; }
   const CameraIntrinsics& intrinsics() const { return intrinsics_; }
   const LandingFrame& frame() const { return frame_; }
   SceneRenderer& renderer() const { return *renderer_; }
+  const CameraBackendChoice& backend_choice() const { return choice_; }
 
  private:
   CameraConfig config_;
@@ -196,6 +236,7 @@ class Camera {
   std::unique_ptr<SceneRenderer> renderer_;
   const TerrainSource& terrain_;
   LandingFrame frame_;
+  CameraBackendChoice choice_;
 };
 
 /// Where a frame's files go.

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <optional>
 #include <set>
 #include <vector>
 
@@ -41,7 +42,7 @@ class CameraModel final : public ScheduledModel {
     if (!(h <= max_height_m_)) return;
     const Ellipsoid& e = ctx.landing_frame->ellipsoid();
     const Geodetic g = e.CalcGeodetic(truth.p_MB_M);
-    EnsureCamera(*ctx.terrain, g, std::max(h, 1.0));
+    EnsureCamera(*ctx.terrain, ctx.ray_caster, g, std::max(h, 1.0));
     // Nadir view in the local ENU frame at the vehicle.
     const LandingFrame local(g.lat_rad, g.lon_rad, e);
     const Eigen::Vector3d p_local = local.ToL(truth.p_MB_M);
@@ -80,7 +81,19 @@ class CameraModel final : public ScheduledModel {
   long samples() const override { return frames_taken_; }
 
  private:
-  void EnsureCamera(const TerrainSource& terrain, const Geodetic& g, double h) {
+  void EnsureCamera(const TerrainSource& terrain, const RayCaster* caster, const Geodetic& g,
+                    double h) {
+    if (!choice_) choice_ = ChooseCameraBackend(config_);
+    if (choice_->backend == CameraBackend::kRayCast) {
+      // The run's ray caster (its Embree scene) covers the whole terrain: one
+      // renderer for the whole run.
+      if (camera_ != nullptr) return;
+      mesh_frame_ = std::make_unique<LandingFrame>(g.lat_rad, g.lon_rad);
+      camera_ = std::make_unique<Camera>(
+          config_, MakeCameraRenderer(config_, *choice_, terrain, *mesh_frame_, nullptr, caster),
+          terrain, *mesh_frame_, *choice_);
+      return;
+    }
     const double ifov = 2.0 * std::tan(0.5 * config_.fov_rad) / config_.width;
     const double native =
         config_.mesh.finest_spacing_m > 0 ? config_.mesh.finest_spacing_m : terrain.resolution_m();
@@ -98,7 +111,8 @@ class CameraModel final : public ScheduledModel {
     c.mesh.finest_spacing_m = spacing;
     // Keep the frames already taken (they own their pixels); a new renderer and camera.
     camera_ = std::make_unique<Camera>(
-        c, MakeCameraRenderer(c, terrain, *mesh_frame_, nullptr, nullptr), terrain, *mesh_frame_);
+        c, MakeCameraRenderer(c, *choice_, terrain, *mesh_frame_, nullptr, nullptr), terrain,
+        *mesh_frame_, *choice_);
     mesh_height_m_ = h;
     mesh_spacing_m_ = spacing;
     ++mesh_builds_;
@@ -114,6 +128,7 @@ class CameraModel final : public ScheduledModel {
   double sun_el_rad_;
   Rng rng_;
   SimTime period_;
+  std::optional<CameraBackendChoice> choice_;
   std::unique_ptr<LandingFrame> mesh_frame_;
   std::unique_ptr<Camera> camera_;
   double mesh_height_m_ = 0.0;

@@ -15,7 +15,10 @@
 // Pointing: the camera looks along the local vertical (nadir) at the
 // vehicle's position, image x East, turned by the camera's mounting rpy_deg
 // (the 3DOF truth attitude is a thrust direction, not a camera attitude).
-// Rendering: the EGL renderer over a terrain mesh centred on the vehicle's
+// Rendering: the camera YAML's `renderer` (egl | raycast | auto, chosen once
+// per run and logged). raycast casts through the run's Embree scene (the
+// models' ray caster), one renderer for the whole run. egl draws a terrain
+// mesh centred on the vehicle's
 // nadir point; the mesh is rebuilt when the nadir point leaves the middle half
 // of the mesh or the height changes by more than a factor of two, with posts
 // no finer than the footprint of a pixel at that height.

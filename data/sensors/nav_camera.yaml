@@ -19,7 +19,11 @@ psf_sigma_px: 0.5        # Gaussian point-spread function
 noise: true
 near_m: 0.5
 shadows: true
-renderer: egl            # egl (headless OpenGL) or raycast (reference)
+renderer: auto           # egl (headless OpenGL), raycast (Embree, CPU) or auto (raycast
+                         # when EGL is a software renderer such as llvmpipe, else egl)
+raycast:
+  samples_per_pixel: 1   # 1, 4, 9 or 16 rays per pixel (k x k sub-pixel grid)
+  threads: 0             # 0 = all cores
 photometry:
   model: lunar_lambert   # lambert, lommel_seeliger, lunar_lambert (McEwen L(g)), hapke
   albedo: 0.12           # normal albedo (I/F at i = 30, e = 0, g = 30 deg)

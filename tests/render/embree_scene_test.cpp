@@ -129,8 +129,8 @@ TEST(EmbreeScene, SphereFromHundredKilometresAndTenMetresHitsTheRightLayer) {
   for (int i = 0; i < 300; ++i) {
     Ray r;
     // Landing within 38 km of the site: inside the coarse layer (+-1.5 deg).
-    r.origin_M = L.ToM({rng.Uniform(-20000, 20000), rng.Uniform(-20000, 20000),
-                        rng.Uniform(10, 100000)});
+    r.origin_M =
+        L.ToM({rng.Uniform(-20000, 20000), rng.Uniform(-20000, 20000), rng.Uniform(10, 100000)});
     r.dir_M = RandomDownDir(L, &rng, 10 * kDeg);
     rays.push_back(r);
   }
@@ -235,6 +235,55 @@ TEST(EmbreeScene, PacketsAndThreadsAgreeWithSingleRays) {
     // answer is kept (its bound is below refine_tolerance_m).
     EXPECT_NEAR(one[i].range_m, scene.CastRay(rays[i]).range_m, 1e-4);
   }
+}
+
+TEST(EmbreeScene, BatchesAndShadowQueriesAgreeWithSingleRays) {
+  const LandingFrame L(30 * kDeg, 100 * kDeg);
+  const GaussianCrater crater(L.lat_rad(), L.lon_rad(), 10.0, 50.0);
+  const EmbreeScene scene(crater, PlanSceneLayers(crater, L, {{400.0, 2.0}}));
+  std::vector<Ray> rays;
+  Rng rng(9);
+  for (int i = 0; i < 3001; ++i) {  // not a multiple of 16: a partial last packet
+    Ray r;
+    r.origin_M = L.ToM({rng.Uniform(-100, 100), rng.Uniform(-100, 100), 200});
+    r.dir_M = RandomDownDir(L, &rng, 25 * kDeg);
+    rays.push_back(r);
+  }
+  std::vector<RayHit> batch(rays.size());
+  scene.CastRayBatch(rays, batch, NormalDetail::kShading);
+  // Shadow rays from just above each hit toward a low sun in the east; also
+  // some with a max range short of the far rim.
+  const Eigen::Vector3d to_sun_M =
+      L.R_ML() * Eigen::Vector3d(std::cos(5 * kDeg), 0.0, std::sin(5 * kDeg));
+  std::vector<Ray> shadow;
+  for (size_t i = 0; i < rays.size(); ++i) {
+    const RayHit single = scene.CastRay(rays[i]);
+    ASSERT_TRUE(batch[i].hit);
+    EXPECT_NEAR(batch[i].range_m, single.range_m, 1e-4);
+    EXPECT_NEAR(batch[i].normal_M.dot(single.normal_M), 1.0, 1e-9);
+    // The smooth normal is close to the face normal on this gentle crater.
+    ASSERT_TRUE(batch[i].shading_normal_M.allFinite());
+    EXPECT_NEAR(batch[i].shading_normal_M.norm(), 1.0, 1e-12);
+    EXPECT_GT(batch[i].shading_normal_M.dot(single.normal_M), std::cos(2 * kDeg));
+    EXPECT_FALSE(single.shading_normal_M.allFinite());  // only asked for in batches
+    Ray s;
+    s.origin_M = single.p_MQ_M + 0.02 * single.normal_M;
+    s.dir_M = to_sun_M;
+    s.max_range_m = i % 3 == 0 ? 20.0 : std::numeric_limits<double>::infinity();
+    shadow.push_back(s);
+  }
+  std::vector<uint8_t> occluded(shadow.size());
+  scene.CalcOccludedBatch(shadow, occluded);
+  int shadowed = 0, differ = 0;
+  for (size_t i = 0; i < shadow.size(); ++i) {
+    // Float occlusion vs the refined hit: they may differ only for a ray
+    // grazing the rim or ending within a millimetre of it.
+    differ += (occluded[i] != 0) != scene.CastRay(shadow[i]).hit ? 1 : 0;
+    shadowed += occluded[i];
+  }
+  EXPECT_LE(differ, 3);
+  EXPECT_GT(shadowed, 100);  // the western half of the bowl is in shadow
+  EXPECT_LT(shadowed, static_cast<int>(shadow.size()) - 100);
 }
 
 ProceduralTerrainConfig SmallProcedural(const LandingFrame& L, double size_m, double res_m) {

@@ -7,6 +7,7 @@
 
 #include "core/errors.h"
 #include "core/output.h"
+#include "render/ray_march.h"
 #include "tests/render/camera_test_terrains.h"
 #include "tests/test_util.h"
 
@@ -73,7 +74,8 @@ TEST(CameraConfig, LoadsTheShippedNavCamera) {
   EXPECT_EQ(c.bits, 12);
   EXPECT_NEAR(c.fov_rad, 30.0 * kDegToRad, 1e-15);
   EXPECT_EQ(c.photometry.model, PhotometricModel::kLunarLambert);
-  EXPECT_EQ(c.backend, CameraBackend::kEgl);
+  EXPECT_EQ(c.backend, CameraBackend::kAuto);
+  EXPECT_EQ(c.raycast.samples_per_pixel, 1);
   const CameraIntrinsics k = CalcIntrinsics(c);
   EXPECT_NEAR(k.fx, 256.0 / std::tan(15.0 * kDegToRad), 1e-9);
   EXPECT_NEAR(k.cx, 255.5, 1e-12);
@@ -91,8 +93,87 @@ TEST(CameraConfig, BadInputIsAClearError) {
   EXPECT_THROW(ParseCamera("fx: 100\n"), ConfigError);  // needs fy, cx, cy too
   EXPECT_THROW(ParseCamera("photometry: {model: phong}\n"), ConfigError);
   EXPECT_THROW(ParseCamera("exposure: {time_s: 0.01, gain: 2}\n"), ConfigError);
+  for (const char* bad : {"renderer: vulkan\n", "raycast: {samples_per_pixel: 3}\n",
+                          "raycast: {samples_per_pixel: 0}\n", "raycast: {threads: -2}\n",
+                          "raycast: {sample_per_pixel: 4}\n"}) {
+    try {
+      ParseCamera(bad);
+      ADD_FAILURE() << "accepted: " << bad;
+    } catch (const ConfigError& e) {
+      EXPECT_EQ(e.file(), "camera.yaml") << bad;
+      EXPECT_GT(e.line(), 0) << bad;
+      const bool names_key = e.key().find("renderer") != std::string::npos ||
+                             e.key().find("raycast") != std::string::npos;
+      EXPECT_TRUE(names_key) << e.what();
+    }
+  }
   const CameraConfig c = ParseCamera("fx: 100\nfy: 110\ncx: 31.5\ncy: 30\nwidth: 64\nheight: 60\n");
   EXPECT_EQ(CalcIntrinsics(c).fy, 110.0);
+}
+
+TEST(CameraConfig, RendererKeysRoundTrip) {
+  for (CameraBackend b : {CameraBackend::kEgl, CameraBackend::kRayCast, CameraBackend::kAuto}) {
+    EXPECT_EQ(StringToCameraBackend(CameraBackendToString(b)), b);
+  }
+  EXPECT_THROW(StringToCameraBackend("gl"), ConfigError);
+  const CameraConfig c =
+      ParseCamera("renderer: raycast\nraycast: {samples_per_pixel: 9, threads: 1}\n");
+  EXPECT_EQ(c.backend, CameraBackend::kRayCast);
+  EXPECT_EQ(c.raycast.samples_per_pixel, 9);
+  EXPECT_EQ(c.raycast.threads, 1);
+}
+
+TEST(CameraBackendChoice, AutoTakesRayCastOnSoftwareEglAndEglOnHardware) {
+  EXPECT_TRUE(IsSoftwareGlRenderer(
+      "EGL surfaceless: llvmpipe (LLVM 15.0.6, 256 bits), OpenGL 4.5 (Core Profile) Mesa 22.3.6"));
+  EXPECT_TRUE(IsSoftwareGlRenderer("EGL device: Softpipe, OpenGL 3.3"));
+  EXPECT_FALSE(IsSoftwareGlRenderer("EGL device: NVIDIA H100 PCIe/PCIe/SSE2, OpenGL 4.6.0"));
+  CameraBackendChoice c = ChooseAutoCameraBackend(true, "EGL surfaceless: llvmpipe (LLVM 15)");
+  EXPECT_EQ(c.backend, CameraBackend::kRayCast);
+  EXPECT_NE(c.reason.find("software"), std::string::npos) << c.reason;
+  EXPECT_NE(c.reason.find("llvmpipe"), std::string::npos) << c.reason;
+  c = ChooseAutoCameraBackend(true, "EGL device: NVIDIA H100 PCIe/PCIe/SSE2, OpenGL 4.6.0");
+  EXPECT_EQ(c.backend, CameraBackend::kEgl);
+  EXPECT_NE(c.reason.find("hardware"), std::string::npos) << c.reason;
+  c = ChooseAutoCameraBackend(false, "no EGL display");
+  EXPECT_EQ(c.backend, CameraBackend::kRayCast);
+  EXPECT_NE(c.reason.find("no EGL display"), std::string::npos) << c.reason;
+  // Explicit choices are taken as asked, and say so.
+  CameraConfig cfg;
+  cfg.backend = CameraBackend::kRayCast;
+  c = ChooseCameraBackend(cfg);
+  EXPECT_EQ(c.backend, CameraBackend::kRayCast);
+  EXPECT_NE(c.reason.find("renderer: raycast"), std::string::npos) << c.reason;
+  // auto on this machine: whatever EGL gives, the choice follows the rule.
+  cfg.backend = CameraBackend::kAuto;
+  c = ChooseCameraBackend(cfg);
+  EXPECT_NE(c.backend, CameraBackend::kAuto);
+  EXPECT_EQ(c.reason.rfind("auto: ", 0), 0u) << c.reason;
+  EXPECT_EQ(c.backend == CameraBackend::kRayCast,
+            !kHasEglRenderer || c.reason.find("hardware") == std::string::npos)
+      << c.reason;
+}
+
+TEST(Camera, RayCastRendererNeedsACasterAndRecordsItsChoice) {
+  CameraConfig c = ParseCamera("width: 32\nheight: 24\nfov_deg: 40\nrenderer: raycast\n");
+  const CameraBackendChoice choice = ChooseCameraBackend(c);
+  try {
+    MakeCameraRenderer(c, choice, Plane(), Site(), nullptr, nullptr);
+    FAIL() << "raycast without a caster accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key(), "renderer");
+  }
+  const TerrainRayMarcher march(Plane());
+  const Camera cam(c, MakeCameraRenderer(c, choice, Plane(), Site(), nullptr, &march), Plane(),
+                   Site(), choice);
+  const CameraFrame f = cam.CalcFrame(NadirPose(0, 0, 50), SunInM(90, 30), SimTime(), nullptr);
+  EXPECT_TRUE(f.valid) << f.flag;
+  EXPECT_EQ(f.lit_pixels, 32 * 24);
+  const auto j = nlohmann::json::parse(cam.CalcSidecarJson(f));
+  EXPECT_EQ(j["renderer_backend"], "raycast");
+  EXPECT_EQ(j["renderer_reason"], choice.reason);
+  EXPECT_EQ(j["raycast"]["samples_per_pixel"].get<int>(), 1);
+  EXPECT_NE(j["renderer"].get<std::string>().find("ray cast"), std::string::npos);
 }
 
 TEST(Camera, BrownConradyRoundTrips) {

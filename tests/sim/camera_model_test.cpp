@@ -9,6 +9,7 @@
 
 #include "core/errors.h"
 #include "core/output.h"
+#include "render/embree_scene.h"
 #include "tests/render/camera_test_terrains.h"
 #include "tests/test_util.h"
 
@@ -60,6 +61,52 @@ TEST(CameraModel, TakesFramesInItsPhasesAndWritesThem) {
   EXPECT_LT(j["lit_pixels"].get<int>(), 48 * 40);  // the bowl is partly in shadow
   const std::string index = ReadTextFile(dir / "sensors" / "cam.csv");
   EXPECT_NE(index.find("cam_000001.png"), std::string::npos) << index;
+}
+
+TEST(CameraModel, RayCastRendererUsesTheRunsRayCaster) {
+  const auto dir = testing::MakeTempDir("camera_model_raycast");
+  WriteFileAtomically(dir / "cam.yaml",
+                      "width: 48\nheight: 40\nfov_deg: 40\nbits: 8\nrate_hz: 2\n"
+                      "renderer: raycast\nraycast: {samples_per_pixel: 4, threads: 2}\n");
+  const ConfigNode root = ConfigNode::LoadString(
+      "sensors:\n  cam: {type: camera, camera: cam.yaml, phases: [approach], max_height_m: 500,"
+      " sun_azimuth_deg: 270, sun_elevation_deg: 10}\n",
+      "scenario.yaml", dir);
+  ScheduledModelRegistry registry;
+  RegisterCameraModel(&registry);
+  const RngStreams streams(5, 0);
+  ModelBuildContext build;
+  build.streams = &streams;
+  auto models = registry.MakeModels(root.Child("sensors"), build);
+  ASSERT_EQ(models.size(), 1u);
+  ScheduledModel& m = *models[0];
+  const LandingFrame L(0.0, 0.0);
+  testing::LocalFunctionTerrain crater(
+      L, [](double x, double y) { return testing::ParaboloidCrater(x, y, 60.0, 12.0); }, 500.0, 2.0,
+      "crater");
+  const EmbreeScene scene(crater, PlanSceneLayers(crater, L, {}));
+  ModelContext ctx;
+  ctx.phase = FlightPhase::kApproach;
+  ctx.terrain = &crater;
+  ctx.landing_frame = &L;
+  KinematicState truth;
+  truth.p_MB_M = L.ToM(Eigen::Vector3d(5.0, -3.0, 300.0));
+  // Without the run's ray caster the raycast backend cannot render.
+  EXPECT_THROW(m.Update(SimTime::FromSeconds(1.0), truth, ctx), ConfigError);
+  ctx.ray_caster = &scene;
+  for (double h : {300.0, 250.0}) {
+    truth.p_MB_M = L.ToM(Eigen::Vector3d(5.0, -3.0, h));
+    m.Update(SimTime::FromSeconds(h), truth, ctx);
+  }
+  EXPECT_EQ(m.samples(), 2);
+  m.Finish(dir);
+  const auto j = nlohmann::json::parse(ReadTextFile(dir / "images" / "cam_000001.json"));
+  EXPECT_TRUE(j["valid"].get<bool>());
+  EXPECT_EQ(j["renderer_backend"], "raycast");
+  EXPECT_NE(j["renderer_reason"].get<std::string>().find("renderer: raycast"), std::string::npos);
+  EXPECT_GT(j["lit_pixels"].get<int>(), 0);
+  EXPECT_LT(j["lit_pixels"].get<int>(), 48 * 40);  // the bowl is partly in shadow
+  EXPECT_TRUE(std::filesystem::exists(dir / "images" / "cam_000001.png"));
 }
 
 TEST(CameraModel, BadBlockIsAConfigError) {

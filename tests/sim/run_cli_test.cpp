@@ -129,6 +129,27 @@ TEST(RunCli, TwoRunsProduceIdenticalBytes) {
   EXPECT_GE(compared, 7);
 }
 
+TEST(RunCli, RayCastCameraRendersOnTheRunsEmbreeScene) {
+  const fs::path dir = testing::MakeTempDir("run_raycast_camera");
+  WriteFileAtomically(dir / "cam.yaml",
+                      "width: 64\nheight: 48\nfov_deg: 30\nbits: 8\nrenderer: raycast\n");
+  const fs::path sc = Variant(
+      dir, "  velocimeter: {rate_hz: 5}\n",
+      "  velocimeter: {rate_hz: 5}\n  cam: {type: camera, camera: " + (dir / "cam.yaml").string() +
+          ", rate_hz: 0.1, phases: [approach], max_height_m: 2000}\n");
+  const auto r =
+      testing::RunCli("run " + sc.string() + " --no-plots --out " + (dir / "out").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("renderer raycast"), std::string::npos) << r.output;
+  const std::string index = ReadTextFile(dir / "out/sensors/cam.csv");
+  EXPECT_NE(index.find("cam_000000.png"), std::string::npos) << index;
+  const auto j = ReadJson(dir / "out/images/cam_000000.json");
+  EXPECT_TRUE(j["valid"].get<bool>()) << j["flag"];
+  EXPECT_EQ(j["renderer_backend"], "raycast");
+  EXPECT_GT(j["lit_pixels"].get<int>(), 64 * 48 / 2);
+  EXPECT_TRUE(fs::exists(dir / "out/images/cam_000000.png"));
+}
+
 TEST(RunCli, BadInputIsOneClearErrorWithExitCode2) {
   const fs::path dir = testing::MakeTempDir("bad");
   struct Case {
