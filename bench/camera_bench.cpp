@@ -9,7 +9,8 @@
 // per frame (all threads, getrusage), so ratios hold on a loaded machine.
 //
 // Terrain: an analytic 2 km x 2 km site (hills, 30 paraboloid craters) meshed
-// at 2 m posts (1M posts, 64-quad tiles); camera 1 km above the site,
+// at 2 m posts (1M posts, 64-quad tiles), and an Embree scene of the same 2 m
+// posts; camera 1 km above the site,
 // looking 20 deg off nadir, 30 deg field of view, sun 15 deg up (crater
 // floors in shadow).
 // Run with --benchmark_repetitions=5 --benchmark_report_aggregates_only=true.
@@ -59,9 +60,16 @@ struct BenchScene {
     gl = MakeGlRenderer(mesh, nullptr);
     EmbreeSceneConfig ec;
     ec.num_threads = 2;
-    embree = std::make_unique<EmbreeScene>(
-        terrain, PlanSceneLayers(terrain, Site(), {LocalLayerSpec{1024.0, 2.0}}, 0.0, 16'000'000),
-        ec);
+    // The mesh's posts: one layer of 2 m posts over the mesh's 2 km square
+    // (the local layer alone, without the base layer over the whole terrain).
+    std::vector<SceneLayer> layers =
+        PlanSceneLayers(terrain, Site(), {LocalLayerSpec{1024.0, 2.0}}, 0.0, 16'000'000);
+    SceneLayer local = *std::min_element(
+        layers.begin(), layers.end(), [](const SceneLayer& a, const SceneLayer& b) {
+          return int64_t{a.grid.rows} * a.grid.cols < int64_t{b.grid.rows} * b.grid.cols;
+        });
+    local.layer_id = 0;
+    embree = std::make_unique<EmbreeScene>(terrain, std::vector<SceneLayer>{local}, ec);
   }
   static TerrainMeshConfig MeshConfig() {
     TerrainMeshConfig c;

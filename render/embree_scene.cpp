@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <mutex>
 #include <span>
 #include <stdexcept>
 #include <thread>
@@ -80,6 +81,9 @@ struct Layer {
   std::vector<double> cos_lat, sin_lat, n_lat;
   std::vector<double> cos_lon, sin_lon;
   std::vector<uint8_t> hole;  // (rows-1) * (cols-1)
+  // Unit outward post normals for shading (rows * cols, NaN next to a hole),
+  // computed on the first request (Impl::EnsurePostNormals).
+  std::vector<Eigen::Vector3f> post_normal;
   bool geodetic_patch = false;
   bool wraps = false;  // columns span 360 deg (first and last columns coincide)
   LayerBox box{};
@@ -344,6 +348,8 @@ struct EmbreeScene::Impl {
   EmbreeSceneStats stats;
   std::atomic<int64_t> mem[2] = {0, 0};
   double e2 = Ellipsoid::Moon().e2();
+  std::once_flag post_normals_once;
+  void EnsurePostNormals();
 
   ~Impl() {
     if (scene) rtcReleaseScene(scene);
@@ -787,6 +793,26 @@ bool LoadPacketRay(const Ray& ray, const Eigen::Vector3d& p_MG_M, size_t k, RTCR
 
 }  // namespace
 
+void EmbreeScene::Impl::EnsurePostNormals() {
+  std::call_once(post_normals_once, [this] {
+    for (Layer& L : layers) {
+      L.post_normal.resize(static_cast<size_t>(L.rows) * L.cols);
+      // Central differences (one-sided at the layer's edges), turned outward.
+      for (int r = 0; r < L.rows; ++r) {
+        const int r0 = std::max(r - 1, 0), r1 = std::min(r + 1, L.rows - 1);
+        for (int c = 0; c < L.cols; ++c) {
+          const int c0 = std::max(c - 1, 0), c1 = std::min(c + 1, L.cols - 1);
+          const Eigen::Vector3d ex = L.Vertex(r, c1, e2) - L.Vertex(r, c0, e2);
+          const Eigen::Vector3d ey = L.Vertex(r1, c, e2) - L.Vertex(r0, c, e2);
+          Eigen::Vector3d n = ex.cross(ey).normalized();
+          if (n.dot(L.Vertex(r, c, e2)) < 0) n = -n;
+          L.post_normal[L.idx(r, c)] = n.cast<float>();
+        }
+      }
+    }
+  });
+}
+
 Eigen::Vector3d EmbreeScene::Impl::CalcShadingNormal(unsigned geom, float u, float v) const {
   const Tile& t = tiles[geom];
   const Layer& L = layers[t.layer];
@@ -794,28 +820,13 @@ Eigen::Vector3d EmbreeScene::Impl::CalcShadingNormal(unsigned geom, float u, flo
   const double rr = t.r0 + static_cast<double>(v) * (t.nr - 1);
   const int c = std::clamp(static_cast<int>(cc), 0, L.cols - 2);
   const int r = std::clamp(static_cast<int>(rr), 0, L.rows - 2);
-  const double fu = std::clamp(cc - c, 0.0, 1.0), fv = std::clamp(rr - r, 0.0, 1.0);
-  // Post normals by central differences (one-sided at the layer's edges) of
-  // the 4 x 4 posts around the cell (rows r-1..r+2, columns c-1..c+2; the
-  // four corners are not needed). The grid's handedness is the same for every
-  // post, so the interpolated normal is turned outward once.
-  Eigen::Vector3d V[4][4];
-  for (int i = 0; i < 4; ++i) {
-    for (int j = 0; j < 4; ++j) {
-      if ((i == 0 || i == 3) && (j == 0 || j == 3)) continue;
-      V[i][j] =
-          L.Vertex(std::clamp(r - 1 + i, 0, L.rows - 1), std::clamp(c - 1 + j, 0, L.cols - 1), e2);
-    }
-  }
-  // One-sided at the edges: clamping repeats the edge post, so the difference
-  // spans one post instead of two; normalization removes the scale.
-  auto post_normal = [&](int i, int j) {  // post (r - 1 + i, c - 1 + j), i, j in {1, 2}
-    return (V[i][j + 1] - V[i][j - 1]).cross(V[i + 1][j] - V[i - 1][j]).normalized();
-  };
-  Eigen::Vector3d n = (1 - fv) * ((1 - fu) * post_normal(1, 1) + fu * post_normal(1, 2)) +
-                      fv * ((1 - fu) * post_normal(2, 1) + fu * post_normal(2, 2));
-  if (n.dot(V[1][1]) < 0) n = -n;
-  return n.normalized();  // NaN when a post next to a hole has no height
+  const float fu = static_cast<float>(std::clamp(cc - c, 0.0, 1.0));
+  const float fv = static_cast<float>(std::clamp(rr - r, 0.0, 1.0));
+  const Eigen::Vector3f* n0 = &L.post_normal[L.idx(r, c)];
+  const Eigen::Vector3f* n1 = n0 + L.cols;
+  const Eigen::Vector3f n =
+      (1 - fv) * ((1 - fu) * n0[0] + fu * n0[1]) + fv * ((1 - fu) * n1[0] + fu * n1[1]);
+  return n.cast<double>().normalized();  // NaN next to a hole (a post without height)
 }
 
 void EmbreeScene::Impl::CastRange(std::span<const Ray> rays, std::span<RayHit> hits,
@@ -1008,6 +1019,7 @@ void EmbreeScene::CastRays(const std::vector<Ray>& rays, std::vector<RayHit>* hi
 void EmbreeScene::CastRayBatch(std::span<const Ray> rays, std::span<RayHit> hits,
                                NormalDetail detail) const {
   TRNSIM_DEMAND(hits.size() == rays.size());
+  if (detail == NormalDetail::kShading) impl_->EnsurePostNormals();
   impl_->CastRange(rays, hits, detail);
 }
 
