@@ -392,6 +392,49 @@ Camera::Camera(CameraConfig config, std::unique_ptr<SceneRenderer> renderer,
                           : CameraBackend::kEgl;
     choice_.reason = "renderer given to the camera";
   }
+  // The ideal view: the same intrinsics, or (with distortion) a padded view
+  // covering the undistorted field of every border pixel, and the undistorted
+  // normalized coordinates of every sensor pixel (the same for every frame).
+  const CameraIntrinsics& K = intrinsics_;
+  ideal_view_.fx = K.fx;
+  ideal_view_.fy = K.fy;
+  ideal_view_.near_m = config_.near_m;
+  if (K.distortion.is_zero()) {
+    ideal_view_.width = K.width;
+    ideal_view_.height = K.height;
+    ideal_view_.cx = K.cx;
+    ideal_view_.cy = K.cy;
+    return;
+  }
+  undistorted_.resize(static_cast<size_t>(K.width) * K.height);
+  for (int v = 0; v < K.height; ++v) {
+    for (int u = 0; u < K.width; ++u) {
+      undistorted_[static_cast<size_t>(v) * K.width + u] =
+          K.distortion.Undistort(Eigen::Vector2d((u - K.cx) / K.fx, (v - K.cy) / K.fy));
+    }
+  }
+  double u_min = 0, u_max = K.width - 1.0, v_min = 0, v_max = K.height - 1.0;
+  auto visit = [&](int u, int v) {
+    const Eigen::Vector2d& x = undistorted_[static_cast<size_t>(v) * K.width + u];
+    u_min = std::min(u_min, K.fx * x.x() + K.cx);
+    u_max = std::max(u_max, K.fx * x.x() + K.cx);
+    v_min = std::min(v_min, K.fy * x.y() + K.cy);
+    v_max = std::max(v_max, K.fy * x.y() + K.cy);
+  };
+  for (int u = 0; u < K.width; ++u) {
+    visit(u, 0);
+    visit(u, K.height - 1);
+  }
+  for (int v = 0; v < K.height; ++v) {
+    visit(0, v);
+    visit(K.width - 1, v);
+  }
+  const int pad_u = static_cast<int>(std::ceil(-u_min)) + 2;
+  const int pad_v = static_cast<int>(std::ceil(-v_min)) + 2;
+  ideal_view_.cx = K.cx + pad_u;
+  ideal_view_.cy = K.cy + pad_v;
+  ideal_view_.width = static_cast<int>(std::ceil(u_max)) + pad_u + 3;
+  ideal_view_.height = static_cast<int>(std::ceil(v_max)) + pad_v + 3;
 }
 
 CameraFrame Camera::CalcFrame(const Pose& X_MC, const Eigen::Vector3d& to_sun_M, SimTime t,
@@ -420,44 +463,11 @@ CameraFrame Camera::CalcFrame(const Pose& X_MC, const Eigen::Vector3d& to_sun_M,
     return f;
   }
 
-  // The ideal view: the same intrinsics, or (with distortion) a padded view
-  // covering the undistorted field of every border pixel.
-  RenderView view;
+  // The ideal view: the same intrinsics, or (with distortion) the padded view
+  // computed once in the constructor.
+  RenderView view = ideal_view_;
   view.X_MC = X_MC;
-  view.fx = K.fx;
-  view.fy = K.fy;
-  view.near_m = config_.near_m;
   const bool distorted = !K.distortion.is_zero();
-  if (!distorted) {
-    view.width = K.width;
-    view.height = K.height;
-    view.cx = K.cx;
-    view.cy = K.cy;
-  } else {
-    double u_min = 0, u_max = K.width - 1.0, v_min = 0, v_max = K.height - 1.0;
-    auto visit = [&](double u, double v) {
-      const Eigen::Vector2d x =
-          K.distortion.Undistort(Eigen::Vector2d((u - K.cx) / K.fx, (v - K.cy) / K.fy));
-      u_min = std::min(u_min, K.fx * x.x() + K.cx);
-      u_max = std::max(u_max, K.fx * x.x() + K.cx);
-      v_min = std::min(v_min, K.fy * x.y() + K.cy);
-      v_max = std::max(v_max, K.fy * x.y() + K.cy);
-    };
-    for (int u = 0; u < K.width; ++u) {
-      visit(u, 0);
-      visit(u, K.height - 1);
-    }
-    for (int v = 0; v < K.height; ++v) {
-      visit(0, v);
-      visit(K.width - 1, v);
-    }
-    const int pad_u = static_cast<int>(std::ceil(-u_min)) + 2;
-    const int pad_v = static_cast<int>(std::ceil(-v_min)) + 2;
-    view.cx = K.cx + pad_u;
-    view.cy = K.cy + pad_v;
-    view.width = static_cast<int>(std::ceil(u_max)) + pad_u + 3;
-    view.height = static_cast<int>(std::ceil(v_max)) + pad_v + 3;
-  }
   RenderLighting light;
   light.to_sun_M = f.to_sun_M;
   light.photometry = config_.photometry;
@@ -476,8 +486,7 @@ CameraFrame Camera::CalcFrame(const Pose& X_MC, const Eigen::Vector3d& to_sun_M,
         lit += (std::isfinite(ideal.depth_m[i]) && ideal.visibility[i] > 0.5f) ? 1 : 0;
         continue;
       }
-      const Eigen::Vector2d x =
-          K.distortion.Undistort(Eigen::Vector2d((u - K.cx) / K.fx, (v - K.cy) / K.fy));
+      const Eigen::Vector2d& x = undistorted_[i];
       const double ui = view.fx * x.x() + view.cx, vi = view.fy * x.y() + view.cy;
       const int u0 = static_cast<int>(std::floor(ui)), v0 = static_cast<int>(std::floor(vi));
       if (u0 < 0 || v0 < 0 || u0 + 1 >= view.width || v0 + 1 >= view.height) continue;

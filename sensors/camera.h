@@ -45,6 +45,7 @@
 #include <memory>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "core/config.h"
 #include "core/frames.h"
@@ -237,6 +238,8 @@ class Camera {
   const TerrainSource& terrain_;
   LandingFrame frame_;
   CameraBackendChoice choice_;
+  RenderView ideal_view_;                     ///< all but the pose
+  std::vector<Eigen::Vector2d> undistorted_;  ///< per sensor pixel (distortion only)
 };
 
 /// Where a frame's files go.
