@@ -193,11 +193,12 @@ void BM_BareEglDraw(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 
-// Args: image size, threads, samples per pixel.
+// Args: image size, threads, samples per pixel, shadow rays (1) or not (0).
 void BM_RayCastFrame(benchmark::State& state) {
   BenchScene& s = Scene();
   const RenderView view = View(static_cast<int>(state.range(0)));
-  const RenderLighting light = Light();
+  RenderLighting light = Light();
+  light.shadows = state.range(3) != 0;
   RayCastRendererConfig rc;
   rc.threads = static_cast<int>(state.range(1));
   rc.samples_per_pixel = static_cast<int>(state.range(2));
@@ -212,7 +213,7 @@ void BM_RayCastFrame(benchmark::State& state) {
   state.counters["fps"] =
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["lit_fraction"] = static_cast<double>(img.CountLit()) / (view.width * view.height);
-  if (rc.threads != 2 || rc.samples_per_pixel != 1) return;
+  if (rc.threads != 2 || rc.samples_per_pixel != 1 || !light.shadows) return;
   // Agreement of the EGL frame with this reference (same pose and lighting).
   const RenderedImage gl = s.gl->Render(view, light);
   double worst_depth = 0.0, sum2 = 0.0;
@@ -263,10 +264,11 @@ BENCHMARK(BM_BareEglDraw)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 BENCHMARK(BM_RayCastFrame)
-    ->Args({1024, 2, 1})
-    ->Args({1024, 1, 1})
-    ->Args({512, 2, 1})
-    ->Args({1024, 2, 4})
+    ->Args({1024, 2, 1, 1})
+    ->Args({1024, 1, 1, 1})
+    ->Args({1024, 1, 1, 0})
+    ->Args({512, 2, 1, 1})
+    ->Args({1024, 2, 4, 1})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 BENCHMARK(BM_OneRayAtATime)->Arg(1024)->Unit(benchmark::kMillisecond)->UseRealTime();

@@ -826,7 +826,7 @@ Eigen::Vector3d EmbreeScene::Impl::CalcShadingNormal(unsigned geom, float u, flo
   const Eigen::Vector3f* n1 = n0 + L.cols;
   const Eigen::Vector3f n =
       (1 - fv) * ((1 - fu) * n0[0] + fu * n0[1]) + fv * ((1 - fu) * n1[0] + fu * n1[1]);
-  return n.cast<double>().normalized();  // NaN next to a hole (a post without height)
+  return n.normalized().cast<double>();  // NaN next to a hole (a post without height)
 }
 
 void EmbreeScene::Impl::CastRange(std::span<const Ray> rays, std::span<RayHit> hits,
