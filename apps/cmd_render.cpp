@@ -80,8 +80,8 @@ std::unique_ptr<SceneRenderer> MakeRenderer(const CameraConfig& cfg,
                                             const TerrainSource& terrain, const LandingFrame& L,
                                             std::unique_ptr<EmbreeScene>* scene) {
   if (choice.backend == CameraBackend::kRayCast) {
-    *scene = std::make_unique<EmbreeScene>(terrain, PlanSceneLayers(terrain, L, {}));
-    spdlog::info("render: Embree scene {}", (*scene)->stats().BriefReport());
+    *scene =
+        std::make_unique<EmbreeScene>(terrain, PlanSceneLayers(terrain, L, {}));  // logs itself
   }
   try {
     return MakeCameraRenderer(cfg, choice, terrain, L, nullptr, scene->get());

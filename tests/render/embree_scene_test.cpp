@@ -263,7 +263,7 @@ TEST(EmbreeScene, BatchesAndShadowQueriesAgreeWithSingleRays) {
     EXPECT_NEAR(batch[i].normal_M.dot(single.normal_M), 1.0, 1e-9);
     // The smooth normal is close to the face normal on this gentle crater.
     ASSERT_TRUE(batch[i].shading_normal_M.allFinite());
-    EXPECT_NEAR(batch[i].shading_normal_M.norm(), 1.0, 1e-12);
+    EXPECT_NEAR(batch[i].shading_normal_M.norm(), 1.0, 1e-6);  // float post normals
     EXPECT_GT(batch[i].shading_normal_M.dot(single.normal_M), std::cos(2 * kDeg));
     EXPECT_FALSE(single.shading_normal_M.allFinite());  // only asked for in batches
     Ray s;
