@@ -91,6 +91,7 @@ TEST(CameraModel, RayCastRendererUsesTheRunsRayCaster) {
   const RngStreams streams(5, 0);
   ModelBuildContext build;
   build.streams = &streams;
+  build.out_dir = dir;
   auto models = registry.MakeModels(root.Child("sensors"), build);
   ASSERT_EQ(models.size(), 1u);
   ScheduledModel& m = *models[0];
@@ -106,14 +107,14 @@ TEST(CameraModel, RayCastRendererUsesTheRunsRayCaster) {
   KinematicState truth;
   truth.p_MB_M = L.ToM(Eigen::Vector3d(5.0, -3.0, 300.0));
   // Without the run's ray caster the raycast backend cannot render.
-  EXPECT_THROW(m.Update(SimTime::FromSeconds(1.0), truth, ctx), ConfigError);
+  EXPECT_THROW(m.Update(SimTime::FromSeconds(1.0), truth, {}, ctx), ConfigError);
   ctx.ray_caster = &scene;
   for (double h : {300.0, 250.0}) {
     truth.p_MB_M = L.ToM(Eigen::Vector3d(5.0, -3.0, h));
-    m.Update(SimTime::FromSeconds(h), truth, ctx);
+    EXPECT_EQ(m.Update(SimTime::FromSeconds(h), truth, {}, ctx).size(), 1u);
   }
   EXPECT_EQ(m.samples(), 2);
-  m.Finish(dir);
+  m.Finish();
   const auto j = nlohmann::json::parse(ReadTextFile(dir / "images" / "cam_000001.json"));
   EXPECT_TRUE(j["valid"].get<bool>());
   EXPECT_EQ(j["renderer_backend"], "raycast");
