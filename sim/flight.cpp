@@ -26,7 +26,8 @@ constexpr std::array<std::pair<Outcome, const char*>, 8> kOutcomeNames{{
     {Outcome::kStopped, "stopped"},
 }};
 
-double Altitude(const SimState& y) { return Ellipsoid::Moon().CalcGeodetic(y.head<3>()).alt_m; }
+double Altitude(const Eigen::Vector3d& p) { return Ellipsoid::Moon().CalcGeodetic(p).alt_m; }
+double Altitude(const SimState& y) { return Altitude(Eigen::Vector3d(y.head<3>())); }
 
 // Body attitude for 3DOF: body z along the thrust axis (local up when the
 // engine is off), x towards the horizontal velocity.
@@ -423,6 +424,7 @@ class Flight {
   bool CoastToDeorbit(double burn_start);
   std::optional<FlightResult> FlyDeorbit(const FlightPlan& plan);
   std::optional<FlightResult> CoastToPdi();
+  IntegrationResult CoastToPdiOnSteps();
   std::optional<FlightResult> FlyGatedPhase(FlightPhase phase, double deadline_s,
                                             const char* gate_name, const char* missed_reason);
   FlightResult FlyVerticalDescent();
@@ -472,9 +474,13 @@ class Flight {
   const EventFunction ev_propellant_{
       "propellant_depleted",
       [this](double, const SimState& s) { return s[6] - veh_.dry_mass_kg(); }, -1};
-  const EventFunction ev_pdi_{
-      "pdi", [this](double, const SimState& s) { return Altitude(s) - options_.pdi_altitude_m; },
-      -1};
+  // PDI on the estimate of a continuous source (CoastToPdiOnSteps otherwise).
+  const EventFunction ev_pdi_{"pdi",
+                              [this](double ts, const SimState& s) {
+                                return Altitude(PerfectNav::EstimateFromState(ts, s).p_MB_M) -
+                                       options_.pdi_altitude_m;
+                              },
+                              -1};
   const EventFunction ev_periapsis_{
       "periapsis", [](double, const SimState& s) { return s.head<3>().dot(s.segment<3>(3)); }, +1};
 };
@@ -586,11 +592,13 @@ std::optional<FlightResult> Flight::CoastToPdi() {
   std::vector<EventFunction> coast_events{ev_pdi_, ev_periapsis_, ev_impact_};
   IntegrationResult r;
   r.event_index = 3;  // "models on" unless the long-step coast below says otherwise
-  if (!coast_models || Altitude(y_) > options_.coast_models_altitude_m) {
+  if (!continuous_nav_) {
+    r = CoastToPdiOnSteps();
+  } else if (!coast_models || Altitude(y_) > options_.coast_models_altitude_m) {
     if (coast_models) coast_events.push_back(ev_models_on);
     r = Integrate(coast_, options_.max_flight_time_s, coast_events);
   }
-  if (coast_models && r.event_index == 3) {
+  if (continuous_nav_ && coast_models && r.event_index == 3) {
     // Scheduled coast: integrate from tick to tick, updating the models.
     coast_events.resize(3);
     schedule_.Restart(t_);
@@ -625,6 +633,47 @@ std::optional<FlightResult> Flight::CoastToPdi() {
     }
   }
   return std::nullopt;
+}
+
+IntegrationResult Flight::CoastToPdiOnSteps() {
+  // PDI is an onboard decision: with a navigation source that is not
+  // continuous it is taken at the flight-software steps, on the estimated
+  // altitude. The coast models tick below coast_models_altitude_m (truth).
+  const std::vector<EventFunction> events{ev_periapsis_, ev_impact_};
+  schedule_.Restart(t_);
+  IntegrationResult r;
+  r.event_index = -1;
+  while (t_ < options_.max_flight_time_s) {
+    std::vector<bool> active = ActiveClocks(true);
+    if (Altitude(y_) > options_.coast_models_altitude_m) {
+      std::fill(active.begin() + 1, active.end(), false);
+    }
+    const int64_t tick = schedule_.NextTick(active, std::numeric_limits<int64_t>::max());
+    const double t_tick = std::min(static_cast<double>(tick) * 1e-6, options_.max_flight_time_s);
+    r = Integrate(coast_, t_tick, events);
+    if (r.event_index >= 0) {
+      ++r.event_index;  // 1: periapsis, 2: impact (as in the continuous coast)
+      return r;
+    }
+    std::vector<size_t> due = schedule_.TakeDue(tick);
+    bool fsw_due = false;
+    for (size_t i : due) {
+      if (i == 0) {
+        fsw_due = true;
+      } else if (active[i]) {
+        UpdateModel(tick_models_[i - 1], t_, y_);
+      }
+    }
+    if (fsw_due) {
+      StepFlightSoftware();
+      if (Altitude(fsw_.estimate().p_MB_M) <= options_.pdi_altitude_m) {
+        r.event_index = 0;  // PDI
+        return r;
+      }
+    }
+  }
+  r.event_index = -1;
+  return r;
 }
 
 std::optional<FlightResult> Flight::FlyGatedPhase(FlightPhase phase, double deadline_s,

@@ -17,18 +17,18 @@
 //
 // Truth events (roots of the truth state; they end the dynamics or a burn):
 //   deorbit (a time), deorbit_cutoff (finite burn: accumulated dV reached),
-//   pdi (altitude descending through pdi_altitude_m), touchdown (height above
-//   the truth terrain through 0), impact, propellant_depleted (mass down to
-//   the dry mass), periapsis (radial velocity through 0: outcome "no_pdi").
+//   touchdown (height above the truth terrain through 0), impact,
+//   propellant_depleted (mass down to the dry mass), periapsis (radial
+//   velocity through 0: outcome "no_pdi").
 // Onboard decisions (taken on the navigation estimate, with the onboard map's
-// site height): approach (estimated height above the site through the gate
-// height), vertical_descent (through the vertical-descent start height) and
-// the engine cut-off at touchdown detection (through cutoff_height_m). With a
-// continuous navigation source (perfect navigation) the gates are located by
-// root finding on the estimate; otherwise they are checked at each
-// flight-software step.
+// site height): pdi (estimated altitude descending through pdi_altitude_m),
+// approach (estimated height above the site through the gate height),
+// vertical_descent (through the vertical-descent start height) and the engine
+// cut-off at touchdown detection (through cutoff_height_m). With a continuous
+// navigation source (perfect navigation) they are located by root finding on
+// the estimate; otherwise they are checked at each flight-software step.
 // Scheduling: the flight-software step runs at guidance.rate_hz in the powered
-// phases; tick-sampled models (sim/scheduler.h) at their own periods, before
+// phases (and in the descent coast for a source that is not continuous); tick-sampled models (sim/scheduler.h) at their own periods, before
 // the step when both fall on the same tick; dense-output models (the IMU) and
 // the trajectory record (output_rate_hz) from the integrator's dense output,
 // so they never cut the steps; plus a record at every event. All tick times

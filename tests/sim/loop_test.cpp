@@ -109,6 +109,7 @@ TEST_F(LoopTest, GatesAndGuidanceUseTheEstimate) {
   const EventRecord* td = r.FindEvent("touchdown");
   ASSERT_TRUE(ap && vd && td);
   // Checked at the 10 Hz steps: within one step of descent (< 10 m at the gate, < 1 m at 97 m).
+  EXPECT_NEAR(r.FindEvent("pdi")->altitude_m, 19290.0, 5.0);  // PDI decided on the estimate
   EXPECT_NEAR(ap->altitude_m, 1190.0, 10.0);
   EXPECT_NEAR(vd->altitude_m, 87.0, 1.0);
   EXPECT_NEAR(td->p_L.x(), -20.0, 1.0);
