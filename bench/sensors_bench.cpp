@@ -61,7 +61,7 @@ void BM_AltimeterSlant30(benchmark::State& state) {
   const SineTerrain terrain;
   const TerrainRayMarcher marcher(terrain);
   AltimeterConfig c;
-  c.pointing = "body";
+  c.pointing = AltimeterPointing::kBody;
   Altimeter alt(c, RngStreams(1, 0).Stream("altimeter"));
   const KinematicState s = StateAt(static_cast<double>(state.range(0)), 30.0 * kDegToRad);
   for (auto _ : state) benchmark::DoNotOptimize(alt.CalcSample(s, marcher, terrain));
@@ -89,7 +89,7 @@ void BM_AltimeterProcedural(benchmark::State& state) {
   const TerrainSource& terrain = ProceduralTerrainForBench();
   const TerrainRayMarcher marcher(terrain);
   AltimeterConfig c;
-  c.pointing = "body";
+  c.pointing = AltimeterPointing::kBody;
   Altimeter alt(c, RngStreams(1, 0).Stream("altimeter"));
   const double tilt = static_cast<double>(state.range(1)) * kDegToRad;
   const KinematicState s = StateAt(static_cast<double>(state.range(0)), tilt);
@@ -109,10 +109,9 @@ BENCHMARK(BM_AltimeterProcedural)
 
 void BM_Velocimeter(benchmark::State& state) {
   const SineTerrain terrain;
-  const TerrainRayMarcher marcher(terrain);
   Velocimeter vel(VelocimeterConfig{}, RngStreams(1, 0).Stream("velocimeter"));
   const KinematicState s = StateAt(1500.0, 0.0);
-  for (auto _ : state) benchmark::DoNotOptimize(vel.CalcSample(s, marcher, terrain));
+  for (auto _ : state) benchmark::DoNotOptimize(vel.CalcSample(s, terrain));
 }
 BENCHMARK(BM_Velocimeter);
 

@@ -3,9 +3,27 @@
 #include <cmath>
 #include <limits>
 
+#include "core/errors.h"
 #include "env/moon.h"
 
 namespace trnsim {
+
+std::string AltimeterPointingToString(AltimeterPointing pointing) {
+  switch (pointing) {
+    case AltimeterPointing::kNadir:
+      return "nadir";
+    case AltimeterPointing::kBody:
+      return "body";
+  }
+  return "nadir";
+}
+
+AltimeterPointing StringToAltimeterPointing(std::string_view name) {
+  if (name == "nadir") return AltimeterPointing::kNadir;
+  if (name == "body") return AltimeterPointing::kBody;
+  throw ConfigError("", 0, "pointing",
+                    "unknown pointing '" + std::string(name) + "'; expected 'nadir' or 'body'");
+}
 
 AltimeterConfig LoadAltimeterConfig(const ConfigNode& node) {
   AltimeterConfig c;
@@ -17,7 +35,8 @@ AltimeterConfig LoadAltimeterConfig(const ConfigNode& node) {
   node.Read("scale_factor_sigma", &c.scale_factor_sigma);
   node.Read("noise_fraction_sigma", &c.noise_fraction_sigma);
   node.Read("noise_floor_sigma_m", &c.noise_floor_sigma_m);
-  node.Read("pointing", &c.pointing);
+  std::string pointing = AltimeterPointingToString(c.pointing);
+  node.Read("pointing", &pointing);
   node.Read("boresight_B", &c.boresight_B);
   node.CheckRange("rate_hz", c.rate_hz, 0.0, 1000.0, /*lo_open=*/true);
   node.CheckPositive("max_range_m", c.max_range_m);
@@ -27,8 +46,10 @@ AltimeterConfig LoadAltimeterConfig(const ConfigNode& node) {
   node.CheckRange("scale_factor_sigma", c.scale_factor_sigma, 0.0, 0.5);
   node.CheckRange("noise_fraction_sigma", c.noise_fraction_sigma, 0.0, 0.5);
   node.CheckRange("noise_floor_sigma_m", c.noise_floor_sigma_m, 0.0, 1e3);
-  if (c.pointing != "nadir" && c.pointing != "body") {
-    node.Fail("pointing", "unknown pointing '" + c.pointing + "'; expected 'nadir' or 'body'");
+  try {
+    c.pointing = StringToAltimeterPointing(pointing);
+  } catch (const ConfigError& e) {
+    node.Fail("pointing", e.message());
   }
   if (!c.boresight_B.allFinite() || !(c.boresight_B.norm() > 0.0)) {
     node.Fail("boresight_B", "boresight must be a finite, non-zero vector");
@@ -59,7 +80,7 @@ AltimeterSample Altimeter::CalcSample(const KinematicState& truth, const RayCast
 
   Ray ray;
   ray.origin_M = truth.p_MB_M;
-  if (config_.pointing == "body") {
+  if (config_.pointing == AltimeterPointing::kBody) {
     ray.dir_M = (truth.R_MB * config_.boresight_B).normalized();
   } else {
     ray.dir_M = -ellipsoid.CalcNormal(g.lat_rad, g.lon_rad);

@@ -7,8 +7,8 @@
 // per instance (per run); p_noise ~ N(0, noise_fraction_sigma) and
 // h_noise ~ N(0, noise_floor_sigma_m) are drawn per sample. h_truth is the
 // range along the beam, from a RayCaster: the beam points along the local
-// vertical (pointing "nadir", the geodetic down at the vehicle) or along a
-// body-fixed boresight (pointing "body", R_MB * boresight_B). A sample is
+// vertical (pointing kNadir, "nadir": the geodetic down at the vehicle) or along
+// a body-fixed boresight (kBody, "body": R_MB * boresight_B). A sample is
 // valid when the truth range lies in [min_range_m, max_range_m] and the speed
 // relative to the surface is <= max_speed_mps; otherwise valid = false and the
 // measured value is NaN (a dropout is data, not an error). The random draws are
@@ -18,6 +18,7 @@
 
 #include <limits>
 #include <string>
+#include <string_view>
 
 #include "core/config.h"
 #include "core/rng.h"
@@ -28,6 +29,12 @@
 
 namespace trnsim {
 
+/// Where the beam points: the local vertical or a body-fixed boresight.
+enum class AltimeterPointing { kNadir, kBody };
+std::string AltimeterPointingToString(AltimeterPointing pointing);
+/// "nadir" or "body"; throws ConfigError (key "pointing") otherwise.
+AltimeterPointing StringToAltimeterPointing(std::string_view name);
+
 struct AltimeterConfig {  // REFERENCE.md Table 4 / eq. (1)
   double rate_hz = 5.0;
   double max_range_m = 20000.0;  ///< valid only for truth range in [min_range_m, max_range_m]
@@ -37,7 +44,7 @@ struct AltimeterConfig {  // REFERENCE.md Table 4 / eq. (1)
   double scale_factor_sigma = 0.001;
   double noise_fraction_sigma = 0.00025;  ///< p_noise: 1-sigma fraction of range
   double noise_floor_sigma_m = 0.05;      ///< h_noise
-  std::string pointing = "nadir";  ///< "nadir" (local vertical) or "body" (boresight_B via R_MB)
+  AltimeterPointing pointing = AltimeterPointing::kNadir;  ///< kBody: boresight_B via R_MB
   Eigen::Vector3d boresight_B = Eigen::Vector3d(0, 0, -1);
 };
 

@@ -31,7 +31,6 @@ Velocimeter::Velocimeter(const VelocimeterConfig& config, Rng rng) : config_(con
 }
 
 VelocimeterSample Velocimeter::CalcSample(const KinematicState& truth,
-                                          const RayCaster& /*ray_caster*/,
                                           const TerrainSource& terrain) {
   VelocimeterSample sample;
   sample.t = truth.t;

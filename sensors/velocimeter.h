@@ -21,7 +21,6 @@
 #include "core/sim_time.h"
 #include "core/state.h"
 #include "env/terrain.h"
-#include "render/ray_caster.h"
 
 namespace trnsim {
 
@@ -51,11 +50,9 @@ class Velocimeter {
   /// Draws the per-component bias and scale factor once from `rng`.
   Velocimeter(const VelocimeterConfig& config, Rng rng);
 
-  /// One sample at truth.t. The ray caster is unused by this model (the
-  /// height gate uses the terrain height below the vehicle); it is part of the
-  /// signature so that a beam-based model can replace it.
-  VelocimeterSample CalcSample(const KinematicState& truth, const RayCaster& ray_caster,
-                               const TerrainSource& terrain);
+  /// One sample at truth.t; the height gate uses the terrain height below
+  /// the vehicle (`terrain`).
+  VelocimeterSample CalcSample(const KinematicState& truth, const TerrainSource& terrain);
 
   const Eigen::Vector3d& bias_mps() const { return bias_mps_; }
   const Eigen::Vector3d& scale_factor() const { return scale_factor_; }

@@ -3,6 +3,7 @@
 
 #include <memory>
 #include <optional>
+#include <type_traits>
 
 #include "sensors/altimeter.h"
 #include "sensors/sensor_log.h"
@@ -41,7 +42,11 @@ class LoggedSensorModel final : public ScheduledModel {
   void Update(SimTime t, const KinematicState& truth, const ModelContext& ctx) override {
     KinematicState s = truth;
     s.t = t;
-    samples_.push_back(sensor_.CalcSample(s, *ctx.ray_caster, *ctx.terrain));
+    if constexpr (std::is_same_v<Sensor, Velocimeter>) {
+      samples_.push_back(sensor_.CalcSample(s, *ctx.terrain));  // no beam: no ray caster
+    } else {
+      samples_.push_back(sensor_.CalcSample(s, *ctx.ray_caster, *ctx.terrain));
+    }
   }
   void Finish(const std::filesystem::path& out_dir) override {
     if (out_dir.empty()) return;

@@ -105,7 +105,7 @@ TEST(Altimeter, BodyPointingUsesBoresightThroughAttitude) {
   const ConstantTerrain flat(0.0);
   const TerrainRayMarcher marcher(flat);
   AltimeterConfig c;
-  c.pointing = "body";
+  c.pointing = AltimeterPointing::kBody;
   const double t = 30.0 * kDegToRad;
   c.boresight_B = Eigen::Vector3d(std::sin(t), 0.0, -std::cos(t));
   Altimeter alt(c, RngStreams(kSeed, 0).Stream("altimeter"));
@@ -147,7 +147,7 @@ TEST(Altimeter, ConfigLoadsAndErrorsNameTheKey) {
       "rate_hz: 10\nbias_sigma_m: 0.2\npointing: body\nboresight_B: [0, 0, -2]\n", "alt.yaml"));
   EXPECT_EQ(c.rate_hz, 10.0);
   EXPECT_EQ(c.bias_sigma_m, 0.2);
-  EXPECT_EQ(c.pointing, "body");
+  EXPECT_EQ(c.pointing, AltimeterPointing::kBody);
   EXPECT_TRUE(testing::CompareMatrices(c.boresight_B, Eigen::Vector3d(0, 0, -1), 0.0));
   auto error_of = [](const std::string& yaml) -> std::string {
     try {
@@ -162,8 +162,23 @@ TEST(Altimeter, ConfigLoadsAndErrorsNameTheKey) {
   EXPECT_NE(error_of("rate_hz: -1\n").find("rate_hz"), std::string::npos);
   EXPECT_NE(error_of("noise_floor_sigma_m: -0.1\n").find("noise_floor_sigma_m"), std::string::npos);
   EXPECT_NE(error_of("min_range_m: 30000\n").find("min_range_m"), std::string::npos);
-  EXPECT_NE(error_of("pointing: sideways\n").find("pointing"), std::string::npos);
+  EXPECT_NE(error_of("pointing: sideways\n").find("alt.yaml:1: key 'pointing'"),
+            std::string::npos)
+      << error_of("pointing: sideways\n");
   EXPECT_NE(error_of("boresight_B: [0, 0, 0]\n").find("boresight_B"), std::string::npos);
+}
+
+TEST(Altimeter, PointingRoundTripsThroughItsName) {
+  for (AltimeterPointing p : {AltimeterPointing::kNadir, AltimeterPointing::kBody}) {
+    EXPECT_EQ(StringToAltimeterPointing(AltimeterPointingToString(p)), p);
+  }
+  EXPECT_EQ(AltimeterPointingToString(AltimeterPointing::kBody), "body");
+  try {
+    (void)StringToAltimeterPointing("sideways");
+    ADD_FAILURE() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key(), "pointing");
+  }
 }
 
 }  // namespace

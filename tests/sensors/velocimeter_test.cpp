@@ -7,7 +7,6 @@
 
 #include "core/errors.h"
 #include "env/moon.h"
-#include "render/ray_march.h"
 #include "tests/render/terrain_doubles.h"
 #include "tests/sensors/stats_util.h"
 #include "tests/test_util.h"
@@ -54,14 +53,13 @@ TEST(Velocimeter, BiasAndScaleFactorSpreadOverInstancesMatchConfig) {
 
 TEST(Velocimeter, NoiseSigmaPerComponentMatchesConfig) {
   const ConstantTerrain flat(-300.0);
-  const TerrainRayMarcher marcher(flat);
   const VelocimeterConfig config;
   Velocimeter vel(config, RngStreams(kSeed, 0).Stream("velocimeter_noise"));
   const Eigen::Vector3d v_enu(40.0, -25.0, -12.0);
   const KinematicState s = StateAt(0.5, -2.0, 800.0, v_enu);
   std::vector<double> noise[3];
   for (int i = 0; i < kSamples; ++i) {
-    const VelocimeterSample m = vel.CalcSample(s, marcher, flat);
+    const VelocimeterSample m = vel.CalcSample(s, flat);
     ASSERT_TRUE(m.valid);
     ASSERT_TRUE(testing::CompareMatrices(m.truth_enu_mps, v_enu, 1e-9));
     for (int k = 0; k < 3; ++k) {
@@ -78,11 +76,10 @@ TEST(Velocimeter, NoiseSigmaPerComponentMatchesConfig) {
 
 TEST(Velocimeter, ValidityWindowUsesHeightAboveTerrain) {
   const ConstantTerrain terrain(1000.0);  // the surface is 1 km above the ellipsoid
-  const TerrainRayMarcher marcher(terrain);
   Velocimeter vel(VelocimeterConfig{}, RngStreams(kSeed, 0).Stream("velocimeter"));
   const Eigen::Vector3d v(30.0, 0.0, -20.0);
   auto sample = [&](double alt, const Eigen::Vector3d& v_enu) {
-    return vel.CalcSample(StateAt(0.1, 0.1, alt, v_enu), marcher, terrain);
+    return vel.CalcSample(StateAt(0.1, 0.1, alt, v_enu), terrain);
   };
   VelocimeterSample m = sample(3500.0, v);  // 2.5 km above the terrain
   EXPECT_FALSE(m.valid);
@@ -98,15 +95,14 @@ TEST(Velocimeter, ValidityWindowUsesHeightAboveTerrain) {
 
 TEST(Velocimeter, SameSeedGivesIdenticalSamples) {
   const ConstantTerrain flat(0.0);
-  const TerrainRayMarcher marcher(flat);
   Velocimeter v1(VelocimeterConfig{}, RngStreams(9, 1).Stream("velocimeter"));
   Velocimeter v2(VelocimeterConfig{}, RngStreams(9, 1).Stream("velocimeter"));
   Velocimeter v3(VelocimeterConfig{}, RngStreams(9, 2).Stream("velocimeter"));
   for (int i = 0; i < 50; ++i) {
     const KinematicState s = StateAt(0.0, 0.0, 500.0, Eigen::Vector3d(10.0 + i, 2.0, -3.0));
-    const VelocimeterSample m1 = v1.CalcSample(s, marcher, flat);
-    const VelocimeterSample m2 = v2.CalcSample(s, marcher, flat);
-    const VelocimeterSample m3 = v3.CalcSample(s, marcher, flat);
+    const VelocimeterSample m1 = v1.CalcSample(s, flat);
+    const VelocimeterSample m2 = v2.CalcSample(s, flat);
+    const VelocimeterSample m3 = v3.CalcSample(s, flat);
     EXPECT_EQ(m1.measured_enu_mps, m2.measured_enu_mps);
     EXPECT_NE(m1.measured_enu_mps, m3.measured_enu_mps);
   }
