@@ -4,8 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <stdexcept>
 
+#include "core/errors.h"
 #include "core/frames.h"
 
 namespace trnsim {
@@ -29,9 +29,11 @@ PhotometricModel StringToPhotometricModel(std::string_view name) {
                              PhotometricModel::kLunarLambert, PhotometricModel::kHapke}) {
     if (PhotometricModelToString(m) == name) return m;
   }
-  throw std::invalid_argument(fmt::format(
-      "unknown photometric model '{}' (expected lambert, lommel_seeliger, lunar_lambert or hapke)",
-      name));
+  throw ConfigError(
+      "", 0, "photometry.model",
+      fmt::format(
+          "unknown photometric model '{}' (expected lambert, lommel_seeliger, lunar_lambert or hapke)",
+          name));
 }
 
 double CalcMcEwenL(double phase_deg) {
@@ -43,20 +45,23 @@ double CalcMcEwenL(double phase_deg) {
 }
 
 void PhotometryConfig::Validate() const {
-  if (!(albedo >= 0.0 && albedo <= 1.0)) throw std::invalid_argument("albedo must be in [0, 1]");
-  if (!(ambient >= 0.0 && ambient <= 1.0)) throw std::invalid_argument("ambient must be in [0, 1]");
+  auto fail = [](const char* key, const char* message) {
+    throw ConfigError("", 0, std::string("photometry.") + key, message);
+  };
+  if (!(albedo >= 0.0 && albedo <= 1.0)) fail("albedo", "must be in [0, 1]");
+  if (!(ambient >= 0.0 && ambient <= 1.0)) fail("ambient", "must be in [0, 1]");
   if (model == PhotometricModel::kHapke) {
     if (!(hapke.single_scattering_albedo > 0.0 && hapke.single_scattering_albedo < 1.0)) {
-      throw std::invalid_argument("hapke.single_scattering_albedo must be in (0, 1)");
+      fail("hapke.w", "the single-scattering albedo must be in (0, 1)");
     }
     if (!(hapke.opposition_amplitude >= 0.0)) {
-      throw std::invalid_argument("hapke.opposition_amplitude must be >= 0");
+      fail("hapke.b0", "the opposition amplitude must be >= 0");
     }
     if (!(hapke.opposition_width > 0.0)) {
-      throw std::invalid_argument("hapke.opposition_width must be > 0");
+      fail("hapke.h", "the opposition width must be > 0");
     }
     if (!(hapke.asymmetry > -1.0 && hapke.asymmetry < 1.0)) {
-      throw std::invalid_argument("hapke.asymmetry must be in (-1, 1)");
+      fail("hapke.b", "the asymmetry must be in (-1, 1)");
     }
   }
 }
@@ -170,14 +175,14 @@ double AlbedoMap::CalcAlbedo(double east_m, double north_m) const {
 }
 
 void AlbedoMap::Validate() const {
-  if (cols < 2 || rows < 2) throw std::invalid_argument("albedo map needs at least 2x2 samples");
+  if (cols < 2 || rows < 2) throw DataError("albedo map", "needs at least 2x2 samples");
   if (static_cast<size_t>(cols) * rows != values.size()) {
-    throw std::invalid_argument("albedo map: values.size() != cols * rows");
+    throw DataError("albedo map", "values.size() != cols * rows");
   }
-  if (!(spacing_m > 0.0)) throw std::invalid_argument("albedo map: spacing_m must be > 0");
+  if (!(spacing_m > 0.0)) throw DataError("albedo map", "spacing_m must be > 0");
   for (float v : values) {
     if (!(std::isfinite(v) && v >= 0.0f)) {
-      throw std::invalid_argument("albedo map: values must be finite and >= 0");
+      throw DataError("albedo map", "values must be finite and >= 0");
     }
   }
 }

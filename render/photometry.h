@@ -39,7 +39,7 @@ namespace trnsim {
 
 enum class PhotometricModel { kLambert, kLommelSeeliger, kLunarLambert, kHapke };
 std::string PhotometricModelToString(PhotometricModel model);
-/// "lambert", "lommel_seeliger", "lunar_lambert", "hapke"; throws std::invalid_argument.
+/// "lambert", "lommel_seeliger", "lunar_lambert", "hapke"; throws ConfigError.
 PhotometricModel StringToPhotometricModel(std::string_view name);
 
 /// McEwen's polynomial coefficients of L(g), g in degrees (the single source of
@@ -70,7 +70,7 @@ struct PhotometryConfig {
   /// Isotropic ambient/earthshine, as a fraction of the albedo.
   double ambient = 0.002;
   HapkeParameters hapke;
-  /// Throws std::invalid_argument naming the field when out of range.
+  /// Throws ConfigError naming the YAML key when out of range.
   void Validate() const;
 };
 
@@ -110,7 +110,7 @@ struct AlbedoMap {
   bool empty() const { return values.empty(); }
   /// Bilinear value at (east, north) of L.
   double CalcAlbedo(double east_m, double north_m) const;
-  /// Throws std::invalid_argument on inconsistent sizes, non-finite or negative values.
+  /// Throws DataError on inconsistent sizes, non-finite or negative values.
   void Validate() const;
 };
 

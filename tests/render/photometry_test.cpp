@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "core/errors.h"
 #include "core/frames.h"
 
 namespace trnsim {
@@ -64,7 +65,65 @@ TEST(Photometry, HapkeShowsOppositionSurge) {
   // At equal mu0, mu the opposition surge makes g = 0 brighter than g = 20 deg.
   EXPECT_GT(CalcReflectance(c, 0.8, 0.8, 0.0), 1.3 * CalcReflectance(c, 0.8, 0.8, 20 * kDegToRad));
   c.hapke.single_scattering_albedo = 1.5;
-  EXPECT_THROW(c.Validate(), std::invalid_argument);
+  try {
+    c.Validate();
+    ADD_FAILURE() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key(), "photometry.hapke.w");  // the camera YAML's key
+  }
+}
+
+// Reference values computed independently of this code (numpy, not the C++ or
+// GLSL): tests/render/hapke_reference.py evaluates Hapke's equations (1981,
+// eqs. 16 and 44; 1993, eq. 8.89 without roughness) and solves Chandrasekhar's
+// exact H-function integral equation (1960, eq. V.14).
+TEST(Photometry, HapkeMatchesAnIndependentEvaluationOfItsEquations) {
+  struct Case {
+    double w, b0, h, b, mu0, mu, g_deg, radiance_factor;
+  };
+  const Case cases[] = {
+      {0.25, 1.0, 0.06, -0.3, 0.8, 0.9, 20.0, 0.093588894658117261},
+      {0.25, 1.0, 0.06, -0.3, 0.5, 1.0, 60.0, 0.033227204134599155},
+      {0.25, 1.0, 0.06, -0.3, 0.3, 0.7, 100.0, 0.016366950315703149},
+      {0.25, 1.0, 0.06, -0.3, 0.9, 0.9, 0.0, 0.17198409456920832},
+      {0.6, 0.5, 0.1, 0.2, 0.8, 0.9, 20.0, 0.096354190206787094},
+      {0.6, 0.5, 0.1, 0.2, 0.5, 1.0, 60.0, 0.068467198329588988},
+      {0.6, 0.5, 0.1, 0.2, 0.3, 0.7, 100.0, 0.068368866620351201},
+      {0.6, 0.5, 0.1, 0.2, 0.9, 0.9, 0.0, 0.11608530166995666},
+  };
+  constexpr double kRelTol = 1e-12;
+  for (const Case& k : cases) {
+    PhotometryConfig c;
+    c.model = PhotometricModel::kHapke;
+    c.hapke = {k.w, k.b0, k.h, k.b};
+    const double R = CalcReflectance(c, k.mu0, k.mu, k.g_deg * kDegToRad);
+    EXPECT_NEAR(R, k.radiance_factor, kRelTol * k.radiance_factor)
+        << "w " << k.w << " mu0 " << k.mu0 << " mu " << k.mu << " g " << k.g_deg;
+  }
+}
+
+TEST(Photometry, HapkeHFunctionIsWithinFourPercentOfChandrasekhar) {
+  // With B0 = 0 and b = 0 (P = 1), R = (w / 4) mu0 / (mu0 + mu) H(mu0) H(mu),
+  // so at mu0 = mu: H(mu) = sqrt(8 R / w). Exact H for isotropic scatterers
+  // (tests/render/hapke_reference.py); Hapke's approximation stays within 4 %
+  // of it (Hapke 1981, Fig. 2), (1 - w) in place of sqrt(1 - w) does not.
+  struct Case {
+    double w, mu, h_exact;
+  };
+  const Case cases[] = {
+      {0.25, 0.2, 1.0497626391}, {0.25, 0.5, 1.0787911850}, {0.25, 1.0, 1.1018435294},
+      {0.6, 0.2, 1.1451645119},  {0.6, 0.5, 1.2458071595},  {0.6, 1.0, 1.3354066729},
+      {0.9, 0.2, 1.2914337281},  {0.9, 0.5, 1.5560338020},  {0.9, 1.0, 1.8500985168},
+  };
+  constexpr double kApproximationTol = 0.04;
+  for (const Case& k : cases) {
+    PhotometryConfig c;
+    c.model = PhotometricModel::kHapke;
+    c.hapke = {k.w, 0.0, 0.06, 0.0};
+    const double R = CalcReflectance(c, k.mu, k.mu, 0.3);
+    const double h = std::sqrt(8.0 * R / k.w);
+    EXPECT_NEAR(h / k.h_exact, 1.0, kApproximationTol) << "w " << k.w << " mu " << k.mu;
+  }
 }
 
 TEST(Photometry, RadianceFactorUsesAlbedoAmbientAndVisibility) {
@@ -81,7 +140,13 @@ TEST(Photometry, ModelNamesRoundTrip) {
                              PhotometricModel::kLunarLambert, PhotometricModel::kHapke}) {
     EXPECT_EQ(StringToPhotometricModel(PhotometricModelToString(m)), m);
   }
-  EXPECT_THROW(StringToPhotometricModel("phong"), std::invalid_argument);
+  try {
+    (void)StringToPhotometricModel("phong");
+    ADD_FAILURE() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key(), "photometry.model");
+    EXPECT_NE(e.message().find("phong"), std::string::npos);
+  }
 }
 
 TEST(Photometry, GlslTextCarriesTheSharedConstants) {
@@ -104,7 +169,7 @@ TEST(Photometry, AlbedoMapIsBilinearAndClamped) {
   EXPECT_NEAR(m.CalcAlbedo(-5, 5), 0.25, 1e-7);
   EXPECT_NEAR(m.CalcAlbedo(-100, -100), 0.1, 1e-7);
   m.values.pop_back();
-  EXPECT_THROW(m.Validate(), std::invalid_argument);
+  EXPECT_THROW(m.Validate(), DataError);
 }
 
 }  // namespace
