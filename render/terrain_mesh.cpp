@@ -4,7 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <stdexcept>
+#include <limits>
 
 #include "core/errors.h"
 
@@ -65,20 +65,49 @@ struct Post {
   Eigen::Vector3d n_L;
 };
 
+// NaN heights where the terrain has no value (outside its coverage or a hole).
 Post SamplePost(const TerrainSource& terrain, const LandingFrame& L, double e, double n) {
   const Geodetic g0 = L.GeodeticOfL(Eigen::Vector3d(e, n, 0.0));
   const double h = terrain.CalcHeight(g0.lat_rad, g0.lon_rad);
   if (!std::isfinite(h)) {
-    throw DataError(terrain.description(),
-                    fmt::format("no terrain height at L ({:.1f}, {:.1f}) m (lat {:.6f}, lon {:.6f} "
-                                "deg): the mesh extent exceeds the terrain coverage; reduce "
-                                "half_width_m",
-                                e, n, g0.lat_rad * kRadToDeg, g0.lon_rad * kRadToDeg));
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    return {Eigen::Vector3d::Constant(nan), Eigen::Vector3d::Constant(nan)};
   }
   const Eigen::Vector3d p_M = L.ellipsoid().CalcCartesian({g0.lat_rad, g0.lon_rad, h});
   const Eigen::Vector3d n_enu = terrain.CalcNormalEnu(g0.lat_rad, g0.lon_rad);
   const Eigen::Vector3d n_M = L.ellipsoid().CalcRotationEnu(g0.lat_rad, g0.lon_rad) * n_enu;
   return {L.ToL(p_M), (L.R_ML().transpose() * n_M).normalized()};
+}
+
+// Whether the terrain covers the four corners of tile (ti, tj) of the layout:
+// tiles outside the coverage are left out of the mesh (clipping, see the header).
+bool TileCovered(const TerrainSource& terrain, const LandingFrame& L, const Layout& lay, int ti,
+                 int tj) {
+  for (int c = 0; c < 4; ++c) {
+    const double e = lay.start + (ti + (c & 1)) * lay.tile_size;
+    const double n = lay.start + (tj + (c >> 1)) * lay.tile_size;
+    const Geodetic g = L.GeodeticOfL(Eigen::Vector3d(e, n, 0.0));
+    if (!terrain.Covers(g.lat_rad, g.lon_rad)) return false;
+  }
+  return true;
+}
+
+// GPU bytes of the tiles flagged in `covered` (row-major, tiles_per_edge^2).
+size_t CalcGpuBytesOfTiles(const TerrainMeshConfig& config, const Layout& l,
+                           const std::vector<char>& covered) {
+  size_t bytes = 0;
+  for (int k = 0; k < l.num_levels; ++k) bytes += LevelIndices(config.tile_quads >> k) * 4;
+  for (int tj = 0; tj < l.tiles_per_edge; ++tj) {
+    for (int ti = 0; ti < l.tiles_per_edge; ++ti) {
+      if (!covered[static_cast<size_t>(tj) * l.tiles_per_edge + ti]) continue;
+      const double e_c = l.start + (ti + 0.5) * l.tile_size;
+      const double n_c = l.start + (tj + 0.5) * l.tile_size;
+      for (int k = FirstLevel(config, l, e_c, n_c); k < l.num_levels; ++k) {
+        bytes += LevelVertices(config.tile_quads >> k) * 6 * sizeof(float);
+      }
+    }
+  }
+  return bytes;
 }
 
 // Height (L z) of a level's edge, linearly interpolated at fine post j of an
@@ -94,31 +123,25 @@ double EdgeInterp(const std::vector<double>& z_fine, int j, int stride) {
 }  // namespace
 
 void TerrainMeshConfig::Validate() const {
-  if (!(half_width_m > 0.0)) throw std::invalid_argument("half_width_m must be > 0");
-  if (!(finest_spacing_m >= 0.0)) throw std::invalid_argument("finest_spacing_m must be >= 0");
-  if (!IsPowerOfTwo(tile_quads) || tile_quads < 4 || tile_quads > 1024) {
-    throw std::invalid_argument("tile_quads must be a power of two in [4, 1024]");
+  if (!(half_width_m > 0.0)) throw ConfigError("", 0, "mesh.half_width_m", "must be > 0");
+  if (!(finest_spacing_m >= 0.0)) {
+    throw ConfigError("", 0, "mesh.finest_spacing_m", "must be >= 0");
   }
-  if (!(detail_radius_m >= 0.0)) throw std::invalid_argument("detail_radius_m must be >= 0");
+  if (!IsPowerOfTwo(tile_quads) || tile_quads < 4 || tile_quads > 1024) {
+    throw ConfigError("", 0, "mesh.tile_quads", "must be a power of two in [4, 1024]");
+  }
+  if (!(detail_radius_m >= 0.0)) throw ConfigError("", 0, "mesh.detail_radius_m", "must be >= 0");
   if (!(gpu_memory_budget_mb > 0.0)) {
-    throw std::invalid_argument("gpu_memory_budget_mb must be > 0");
+    throw ConfigError("", 0, "gpu_memory_budget_mb", "must be > 0");
   }
 }
 
 size_t TerrainMesh::CalcGpuBytes(const TerrainMeshConfig& config, double finest_spacing_m) {
   const Layout l = MakeLayout(config, finest_spacing_m);
-  size_t bytes = 0;
-  for (int k = 0; k < l.num_levels; ++k) bytes += LevelIndices(config.tile_quads >> k) * 4;
-  for (int tj = 0; tj < l.tiles_per_edge; ++tj) {
-    for (int ti = 0; ti < l.tiles_per_edge; ++ti) {
-      const double e_c = l.start + (ti + 0.5) * l.tile_size;
-      const double n_c = l.start + (tj + 0.5) * l.tile_size;
-      for (int k = FirstLevel(config, l, e_c, n_c); k < l.num_levels; ++k) {
-        bytes += LevelVertices(config.tile_quads >> k) * 6 * sizeof(float);
-      }
-    }
-  }
-  return bytes;
+  return CalcGpuBytesOfTiles(config, l,
+                             std::vector<char>(static_cast<size_t>(l.tiles_per_edge) *
+                                                   l.tiles_per_edge,
+                                               1));
 }
 
 std::vector<uint32_t> TerrainMesh::MakeLevelIndices(int quads) {
@@ -164,7 +187,20 @@ TerrainMesh TerrainMesh::Build(const TerrainSource& terrain, const LandingFrame&
   if (!(s0 > 0.0) || !std::isfinite(s0)) {
     throw DataError(terrain.description(), "terrain reports no usable resolution_m()");
   }
-  const size_t bytes = CalcGpuBytes(config, s0);
+  const Layout lay = MakeLayout(config, s0);
+  std::vector<char> covered(static_cast<size_t>(lay.tiles_per_edge) * lay.tiles_per_edge);
+  for (int tj = 0; tj < lay.tiles_per_edge; ++tj) {
+    for (int ti = 0; ti < lay.tiles_per_edge; ++ti) {
+      covered[static_cast<size_t>(tj) * lay.tiles_per_edge + ti] =
+          TileCovered(terrain, L, lay, ti, tj) ? 1 : 0;
+    }
+  }
+  if (std::find(covered.begin(), covered.end(), 1) == covered.end()) {
+    throw DataError(terrain.description(),
+                    fmt::format("the terrain covers no tile of the {:.0f} m mesh around the site",
+                                config.half_width_m));
+  }
+  const size_t bytes = CalcGpuBytesOfTiles(config, lay, covered);
   const double mib = static_cast<double>(bytes) / (1024.0 * 1024.0);
   if (mib > config.gpu_memory_budget_mb) {
     throw DataError(
@@ -179,7 +215,6 @@ TerrainMesh TerrainMesh::Build(const TerrainSource& terrain, const LandingFrame&
   TerrainMesh mesh(L);
   mesh.config_ = config;
   mesh.finest_spacing_m_ = s0;
-  const Layout lay = MakeLayout(config, s0);
   mesh.num_levels_ = lay.num_levels;
   mesh.box_L_.setEmpty();
 
@@ -191,6 +226,7 @@ TerrainMesh TerrainMesh::Build(const TerrainSource& terrain, const LandingFrame&
 
   for (int tj = 0; tj < lay.tiles_per_edge; ++tj) {
     for (int ti = 0; ti < lay.tiles_per_edge; ++ti) {
+      if (!covered[static_cast<size_t>(tj) * lay.tiles_per_edge + ti]) continue;
       const double e_min = lay.start + ti * lay.tile_size;
       const double n_min = lay.start + tj * lay.tile_size;
       const double e_c = e_min + 0.5 * lay.tile_size, n_c = n_min + 0.5 * lay.tile_size;
@@ -208,7 +244,7 @@ TerrainMesh TerrainMesh::Build(const TerrainSource& terrain, const LandingFrame&
           z_sum += p.p_L.z();
         }
       }
-      tile.p_LO_L = Eigen::Vector3d(e_c, n_c, z_sum / posts.size());
+      bool complete = std::isfinite(z_sum);
 
       // True edge heights at level-0 spacing (for the skirt depths).
       const int n0 = config.tile_quads + 1;
@@ -219,7 +255,10 @@ TerrainMesh TerrainMesh::Build(const TerrainSource& terrain, const LandingFrame&
         z_edge[1][t] = SamplePost(terrain, L, e_min + u, n_min + lay.tile_size).p_L.z();
         z_edge[2][t] = SamplePost(terrain, L, e_min, n_min + u).p_L.z();
         z_edge[3][t] = SamplePost(terrain, L, e_min + lay.tile_size, n_min + u).p_L.z();
+        for (int e = 0; e < 4; ++e) complete = complete && std::isfinite(z_edge[e][t]);
       }
+      if (!complete) continue;  // a hole or the coverage's edge: the tile is absent
+      tile.p_LO_L = Eigen::Vector3d(e_c, n_c, z_sum / posts.size());
       EdgeDev ed;
       for (int k = tile.first_level; k < lay.num_levels; ++k) {
         const int stride0 = 1 << k;  // level-k stride in level-0 posts
@@ -258,6 +297,11 @@ TerrainMesh TerrainMesh::Build(const TerrainSource& terrain, const LandingFrame&
       }
       mesh.tiles_.push_back(std::move(tile));
     }
+  }
+
+  if (mesh.tiles_.empty()) {
+    throw DataError(terrain.description(),
+                    "the terrain has no complete tile of the mesh around the site");
   }
 
   // Skirts, now that the global deviation is known (see the header).

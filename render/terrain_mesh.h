@@ -3,7 +3,8 @@
 // site, built once on the CPU and uploaded once by the EGL renderer.
 //
 // Layout: the square [-half_width_m, +half_width_m]^2 of the landing frame L
-// (east, north) is cut into square tiles of tile_quads * finest_spacing_m.
+// (east, north) is cut into square tiles of tile_quads * finest_spacing_m,
+// clipped to the terrain: tiles outside its coverage are absent.
 // Every tile holds a chain of levels of detail: level k has post spacing
 // finest_spacing_m * 2^k and tile_quads / 2^k quads per edge (down to 2). Level
 // posts are the level-0 posts at stride 2^k, so heights are sampled once, at
@@ -51,7 +52,7 @@ struct TerrainMeshConfig {
   double detail_radius_m = 0.0;
   /// GPU memory the mesh may take [MiB]; a larger mesh is a DataError.
   double gpu_memory_budget_mb = 1024.0;
-  /// Throws std::invalid_argument naming the field.
+  /// Throws ConfigError naming the YAML key (no file or line: see core/errors.h).
   void Validate() const;
 };
 
@@ -79,14 +80,16 @@ struct TerrainTile {
 
 class TerrainMesh {
  public:
-  /// Samples the terrain and builds the mesh. Throws DataError when the mesh
-  /// would exceed config.gpu_memory_budget_mb (naming both sizes) or when a
-  /// height inside the extent is missing (NaN: the extent exceeds the DEM);
-  /// std::invalid_argument for an invalid config.
+  /// Samples the terrain and builds the mesh, clipped to the terrain: a tile
+  /// whose corners the terrain does not cover, or with a missing (NaN) height,
+  /// is left out, so the mesh never extends beyond the coverage and the budget
+  /// counts only the tiles kept. Throws DataError when the tiles kept would
+  /// exceed config.gpu_memory_budget_mb (naming both sizes) or when no tile is
+  /// left; ConfigError for an invalid config.
   static TerrainMesh Build(const TerrainSource& terrain, const LandingFrame& L,
                            const TerrainMeshConfig& config);
-  /// Bytes the mesh of `config` would take on the GPU (vertices + indices),
-  /// computed without sampling the terrain.
+  /// Bytes the unclipped mesh of `config` would take on the GPU (vertices +
+  /// indices), computed without sampling the terrain.
   static size_t CalcGpuBytes(const TerrainMeshConfig& config, double finest_spacing_m);
 
   /// Triangle indices of a level's grid plus skirts (shared by all tiles).

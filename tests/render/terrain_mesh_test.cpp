@@ -93,12 +93,41 @@ TEST(TerrainMesh, GpuBytesAreKnownBeforeBuilding) {
   EXPECT_GT(coarse_tiles, 0);
 }
 
-TEST(TerrainMesh, ExtentBeyondTheTerrainIsADataError) {
+TEST(TerrainMesh, ExtentBeyondTheTerrainIsClipped) {
   TerrainMeshConfig c = SmallConfig();
   c.half_width_m = 700.0;  // the terrain covers +-600 m
-  EXPECT_THROW(TerrainMesh::Build(Hills(), Site(), c), DataError);
+  const TerrainMesh mesh = TerrainMesh::Build(Hills(), Site(), c);
+  constexpr double kCoverage_m = 600.0;
+  constexpr double kTile_m = 32 * 4.0;
+  for (const TerrainTile& t : mesh.tiles()) {
+    EXPECT_LE(t.box_L.max().head<2>().cwiseAbs().maxCoeff(), kCoverage_m + 1e-6);
+    EXPECT_LE(t.box_L.min().head<2>().cwiseAbs().maxCoeff(), kCoverage_m + 1e-6);
+  }
+  // Clipped at tile granularity: the mesh still reaches within a tile of the edge.
+  EXPECT_GE(mesh.box_L().max().x(), kCoverage_m - kTile_m);
+  EXPECT_LE(mesh.box_L().min().y(), -(kCoverage_m - kTile_m));
+  EXPECT_LT(mesh.tiles().size(), 12u * 12u);  // the unclipped layout has 12 x 12 tiles
+}
+
+TEST(TerrainMesh, BudgetCountsOnlyTheTilesInsideTheTerrain) {
+  TerrainMeshConfig c = SmallConfig();
+  c.half_width_m = 5000.0;  // far beyond the +-600 m terrain
+  c.gpu_memory_budget_mb = 16.0;
+  ASSERT_GT(static_cast<double>(TerrainMesh::CalcGpuBytes(c, 4.0)), 16.0 * 1024 * 1024);
+  const TerrainMesh mesh = TerrainMesh::Build(Hills(), Site(), c);
+  EXPECT_GT(mesh.tiles().size(), 0u);
+  EXPECT_LE(mesh.box_L().max().head<2>().maxCoeff(), 600.0 + 1e-6);
+}
+
+TEST(TerrainMesh, InvalidConfigIsAConfigErrorNamingTheKey) {
+  TerrainMeshConfig c = SmallConfig();
   c.tile_quads = 48;
-  EXPECT_THROW(TerrainMesh::Build(Hills(), Site(), c), std::invalid_argument);
+  try {
+    (void)TerrainMesh::Build(Hills(), Site(), c);
+    ADD_FAILURE() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key(), "mesh.tile_quads");
+  }
 }
 
 }  // namespace
