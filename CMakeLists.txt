@@ -13,6 +13,7 @@ endif()
 option(TRNSIM_BUILD_TESTS "Build the unit tests" ON)
 option(TRNSIM_BUILD_BENCH "Build the benchmarks" ON)
 option(TRNSIM_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+option(TRNSIM_WITH_EGL "Build the headless EGL/OpenGL camera renderer when EGL is found" ON)
 
 include(cmake/TrnsimTargets.cmake)
 
@@ -24,7 +25,16 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(GDAL CONFIG REQUIRED)
 find_package(embree 3 REQUIRED)
-find_package(OpenGL REQUIRED COMPONENTS EGL OpenGL)
+# EGL/OpenGL (the camera's EGL renderer) is optional: TRNSIM_HAS_EGL is ON only
+# when TRNSIM_WITH_EGL is ON and both are found; the ray-cast camera is always built.
+set(TRNSIM_HAS_EGL OFF)
+if(TRNSIM_WITH_EGL)
+  find_package(OpenGL COMPONENTS EGL OpenGL)
+  if(OpenGL_EGL_FOUND AND OpenGL_OpenGL_FOUND)
+    set(TRNSIM_HAS_EGL ON)
+  endif()
+endif()
+message(STATUS "trnsim: EGL camera renderer ${TRNSIM_HAS_EGL} (TRNSIM_WITH_EGL=${TRNSIM_WITH_EGL})")
 find_package(Python3 COMPONENTS Interpreter)
 
 # Plots use Debian's /usr/bin/python3 (matplotlib, numpy); a pyenv python3 on PATH lacks them.

@@ -4,7 +4,8 @@
 //   trnsim render --dem DEM.tif [--site LAT,LON] --pose "x y z roll pitch yaw"
 //                 --camera data/sensors/nav_camera.yaml [--sun-az DEG --sun-el DEG]
 //                 [--seed N] [--time-s T] --out DIR
-//   trnsim render --scenario S.yaml --times T1,T2,... [--camera CAM.yaml] --out DIR
+//   trnsim render --scenario S.yaml --times T1,T2,... [--camera CAM.yaml]
+//                 [--sun-az DEG --sun-el DEG] [--seed N] --out DIR
 //
 // The pose is X_LC: position in metres (East, North, Up of L) and roll, pitch,
 // yaw in degrees (render/scene_renderer.h MakeViewPoseInL: all zero looks
@@ -21,6 +22,7 @@
 
 #include "apps/cli_util.h"
 #include "apps/commands.h"
+#include "core/config.h"
 #include "core/errors.h"
 #include "core/frames.h"
 #include "core/log.h"
@@ -51,11 +53,18 @@ struct RenderArgs {
   std::string out;
 };
 
+void CheckSunElevation(double sun_el_deg) {
+  if (!(sun_el_deg >= -90 && sun_el_deg <= 90)) {
+    throw ConfigError("--sun-el", 0, "sun-el", "must be in [-90, 90] deg");
+  }
+}
+
 void RenderSingle(const RenderArgs& a) {
   if (a.pose.empty()) throw UsageError("--pose \"x y z roll pitch yaw\" is required with --dem");
   if (a.out.empty()) throw UsageError("--out DIR is required");
   const Pose X_LC = ParseViewPose(a.pose);
-  CameraConfig cfg = LoadCameraConfigFile(a.camera);
+  const ConfigNode camera_node = ConfigNode::LoadFile(a.camera);
+  CameraConfig cfg = LoadCameraConfig(camera_node);
   std::unique_ptr<RasterTerrain> dem = LoadDem(a.dem);
   const LandingFrame L = ResolveSite(*dem, a.dem, a.site);
   const double lat = L.lat_rad(), lon = L.lon_rad();
@@ -69,9 +78,7 @@ void RenderSingle(const RenderArgs& a) {
     throw ConfigError("--pose", 0, "pose",
                       fmt::format("the camera is {:.2f} m below the terrain", -h));
   }
-  if (a.sun_el_deg < -90 || a.sun_el_deg > 90) {
-    throw ConfigError("--sun-el", 0, "sun-el", "must be in [-90, 90] deg");
-  }
+  CheckSunElevation(a.sun_el_deg);
   const Eigen::Vector3d to_sun_M =
       CalcSunDirectionFromAzEl(L, a.sun_az_deg * kDegToRad, a.sun_el_deg * kDegToRad);
 
@@ -88,8 +95,9 @@ void RenderSingle(const RenderArgs& a) {
   }
   try {
     renderer = MakeCameraRenderer(cfg, *dem, L, nullptr, nullptr);
-  } catch (const std::invalid_argument& e) {
-    throw ConfigError(a.camera, 0, "mesh", e.what());
+  } catch (const ConfigError& e) {
+    if (!e.file().empty()) throw;
+    camera_node.Fail(e.key(), e.message());  // the camera file's key and line
   }
   const Camera camera(cfg, std::move(renderer), *dem, L);
   Rng rng = RngStreams(a.seed, 0).Stream(cfg.name);
@@ -128,24 +136,31 @@ std::vector<TrajectoryRow> ReadTrajectory(const std::filesystem::path& path) {
   };
   const size_t it = col("t_s"), ie = col("east_m"), in_ = col("north_m"), iu = col("up_m");
   std::vector<TrajectoryRow> rows;
+  int line_no = 1;
   while (std::getline(in, line)) {
+    ++line_no;
     std::vector<std::string> f;
     std::stringstream ls(line);
     std::string c;
     while (std::getline(ls, c, ',')) f.push_back(c);
     if (f.size() < cols.size()) continue;
-    rows.push_back({std::stod(f[it]), {std::stod(f[ie]), std::stod(f[in_]), std::stod(f[iu])}});
+    auto num = [&](size_t i) { return ParseCsvNumber(path, line_no, cols[i], f[i]); };
+    rows.push_back({num(it), {num(ie), num(in_), num(iu)}});
   }
   if (rows.size() < 2) throw DataError(path, "fewer than two trajectory rows");
   return rows;
 }
 
-void RenderAlongScenario(const std::string& scenario_path, const std::string& times_text,
-                         const std::string& camera_path, const std::string& out, uint64_t seed) {
-  if (times_text.empty()) throw UsageError("--times T1,T2,... is required with --scenario");
-  const std::vector<double> times = ParseNumbers(times_text, "--times", 0);
+void RenderAlongScenario(const RenderArgs& args) {
+  const std::string& scenario_path = args.scenario;
+  const std::string& camera_path = args.camera;
+  const std::string& out = args.out;
+  if (args.times.empty()) throw UsageError("--times T1,T2,... is required with --scenario");
+  const std::vector<double> times = ParseNumbers(args.times, "--times", 0);
+  CheckSunElevation(args.sun_el_deg);
   const ScenarioConfig scenario = LoadScenarioFile(scenario_path);
-  const CameraConfig cfg = LoadCameraConfigFile(camera_path);
+  const ConfigNode camera_node = ConfigNode::LoadFile(camera_path);
+  const CameraConfig cfg = LoadCameraConfig(camera_node);
   const std::filesystem::path dir(out);
   // The trajectory: fly the scenario (its run folder goes to DIR/run).
   spdlog::info("render: flying {} for its trajectory (into {})", scenario_path,
@@ -157,11 +172,15 @@ void RenderAlongScenario(const std::string& scenario_path, const std::string& ti
   std::unique_ptr<SceneRenderer> renderer;
   try {
     renderer = MakeCameraRenderer(cfg, *terrain, L, nullptr, nullptr);
-  } catch (const std::invalid_argument& e) {
-    throw ConfigError(camera_path, 0, "mesh", e.what());
+  } catch (const ConfigError& e) {
+    if (!e.file().empty()) throw;
+    camera_node.Fail(e.key(), e.message());  // the camera file's key and line
   }
   const Camera camera(cfg, std::move(renderer), *terrain, L);
-  const RngStreams streams(seed, scenario.run_index);
+  const RngStreams streams(args.seed, scenario.run_index);
+  // The sun of --sun-az/--sun-el, fixed in L for every frame (written to each frame.json).
+  const Eigen::Vector3d to_sun_M =
+      CalcSunDirectionFromAzEl(L, args.sun_az_deg * kDegToRad, args.sun_el_deg * kDegToRad);
   int written = 0;
   for (size_t k = 0; k < times.size(); ++k) {
     const double t = times[k];
@@ -176,8 +195,6 @@ void RenderAlongScenario(const std::string& scenario_path, const std::string& ti
     // Nadir view at the vehicle, turned by the camera's mounting angles.
     const Eigen::Vector3d& rpy = cfg.mounting.rpy_rad;
     const Pose X_MC = L.X_ML() * MakeViewPoseInL(p_L, rpy[0], rpy[1], rpy[2]);
-    const Eigen::Vector3d to_sun_M =
-        CalcSunDirectionFromAzEl(L, 90.0 * kDegToRad, 20.0 * kDegToRad);
     Rng rng = streams.Stream(fmt::format("{}_{}", cfg.name, k));
     const CameraFrame f = camera.CalcFrame(X_MC, to_sun_M, SimTime::FromSeconds(t), &rng);
     const CameraFramePaths paths = SequenceFramePaths(dir, cfg.name, static_cast<int>(k), f.bits);
@@ -224,7 +241,7 @@ void AddRenderCommand(CLI::App& app) {
   cmd->callback([args] {
     if (!args->scenario.empty()) {
       if (!args->dem.empty()) throw UsageError("give either --dem or --scenario, not both");
-      RenderAlongScenario(args->scenario, args->times, args->camera, args->out, args->seed);
+      RenderAlongScenario(*args);
       return;
     }
     if (args->dem.empty())

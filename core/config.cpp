@@ -87,14 +87,25 @@ std::string ConfigNode::KeyPath(std::string_view key) const {
   return impl_->path + "." + std::string(key);
 }
 
-int ConfigNode::KeyLine(std::string_view key) const {
-  if (impl_->node.IsMap()) {
-    for (auto it = impl_->node.begin(); it != impl_->node.end(); ++it) {
-      if (it->first.Scalar() == key) return LineOf(it->first);
+namespace {
+// Line of `key` in mapping `n`; a dotted key ("mesh.half_width_m") names a key
+// of a nested mapping. Falls back to the deepest mapping found.
+int KeyLineIn(const YAML::Node& n, std::string_view key) {
+  if (!n.IsMap()) return LineOf(n);
+  const size_t dot = key.find('.');
+  const std::string_view head = key.substr(0, dot);
+  for (auto it = n.begin(); it != n.end(); ++it) {
+    if (it->first.Scalar() != head) continue;
+    if (dot != std::string_view::npos && it->second.IsMap()) {
+      return KeyLineIn(it->second, key.substr(dot + 1));
     }
+    return LineOf(it->first);
   }
-  return LineOf(impl_->node);
+  return LineOf(n);
 }
+}  // namespace
+
+int ConfigNode::KeyLine(std::string_view key) const { return KeyLineIn(impl_->node, key); }
 
 void ConfigNode::Fail(std::string_view key, const std::string& message) const {
   throw ConfigError(impl_->file, KeyLine(key), KeyPath(key), message);
@@ -241,7 +252,8 @@ void ConfigNode::ReadPath(std::string_view key, std::filesystem::path* out) cons
   Read(key, &s);
   if (s.empty()) Fail(key, "expected a path, got an empty string");
   std::filesystem::path p(s);
-  *out = p.is_absolute() ? p : (impl_->base_dir / p).lexically_normal();
+  // Absolute, so that a resolved config written elsewhere reads the same files.
+  *out = p.is_absolute() ? p : std::filesystem::absolute(impl_->base_dir / p).lexically_normal();
 }
 
 #undef TRNSIM_CONFIG_LOOKUP
@@ -320,6 +332,30 @@ int ConfigNode::line() const { return LineOf(impl_->node); }
 std::string ConfigNode::Dump() const {
   YAML::Emitter out;
   out << impl_->node;
+  return out.c_str();
+}
+
+namespace {
+void ResolveFilePaths(YAML::Node n, const std::filesystem::path& base_dir) {
+  if (n.IsMap()) {
+    for (auto it = n.begin(); it != n.end(); ++it) ResolveFilePaths(it->second, base_dir);
+  } else if (n.IsSequence()) {
+    for (auto e : n) ResolveFilePaths(e, base_dir);
+  } else if (n.IsScalar()) {
+    const std::filesystem::path p(n.Scalar());
+    std::error_code ec;
+    if (!p.empty() && p.is_relative() && std::filesystem::is_regular_file(base_dir / p, ec)) {
+      n = std::filesystem::absolute(base_dir / p).lexically_normal().string();
+    }
+  }
+}
+}  // namespace
+
+std::string ConfigNode::DumpResolvingFilePaths() const {
+  YAML::Node copy = YAML::Clone(impl_->node);
+  ResolveFilePaths(copy, impl_->base_dir);
+  YAML::Emitter out;
+  out << copy;
   return out.c_str();
 }
 

@@ -108,6 +108,10 @@ class ConfigNode {
   int line() const;
   /// The YAML text of this node (for writing resolved configs).
   std::string Dump() const;
+  /// Dump() with every string value that names an existing file relative to
+  /// this node's folder replaced by its absolute path, so that the text reads
+  /// the same files from any folder (config.resolved.yaml).
+  std::string DumpResolvingFilePaths() const;
 
  private:
   struct Impl;

@@ -20,7 +20,8 @@ ConfigError::ConfigError(std::string file, int line, std::string key, const std:
     : std::runtime_error(FormatConfigMessage(file, line, key, message)),
       file_(std::move(file)),
       line_(line),
-      key_(std::move(key)) {}
+      key_(std::move(key)),
+      message_(message) {}
 
 DataError::DataError(const std::filesystem::path& path, const std::string& message)
     : std::runtime_error(path.string() + ": " + message), path_(path) {}

@@ -13,17 +13,23 @@
 namespace trnsim {
 
 /// A configuration value is wrong. what() reads "FILE:LINE: key 'a.b': message".
+/// Code that validates a struct without its YAML (a Validate() method) throws
+/// it with an empty file, line 0 and the dotted YAML key; the caller holding
+/// the YAML node re-throws it there with ConfigNode::Fail(e.key(), e.message()).
 class ConfigError : public std::runtime_error {
  public:
   ConfigError(std::string file, int line, std::string key, const std::string& message);
   const std::string& file() const { return file_; }
   int line() const { return line_; }
   const std::string& key() const { return key_; }
+  /// The message alone, without file, line and key.
+  const std::string& message() const { return message_; }
 
  private:
   std::string file_;
   int line_;
   std::string key_;
+  std::string message_;
 };
 
 /// A data file (DEM, gravity field, CSV) is missing or malformed.

@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <sstream>
 #include <system_error>
@@ -56,5 +58,18 @@ std::string ReadTextFile(const std::filesystem::path& path) {
 }
 
 std::string FormatDouble(double value) { return fmt::format("{:.17g}", value); }
+
+double ParseCsvNumber(const std::filesystem::path& path, int line, const std::string& column,
+                      const std::string& text) {
+  const char* begin = text.c_str();
+  char* end = nullptr;
+  errno = 0;
+  const double value = std::strtod(begin, &end);
+  if (text.empty() || end == begin || *end != '\0' || errno == ERANGE) {
+    throw DataError(path, fmt::format("line {}, column {}: '{}' is not a number", line, column,
+                                      text));
+  }
+  return value;
+}
 
 }  // namespace trnsim

@@ -45,4 +45,10 @@ std::string ReadTextFile(const std::filesystem::path& path);
 /// A double printed with %.17g (round-trips exactly).
 std::string FormatDouble(double value);
 
+/// The number in field `column` of line `line` (1-based) of the CSV file
+/// `path`: the whole text must be a number ("nan" and "inf" included);
+/// anything else is a DataError naming the path, the line and the column.
+double ParseCsvNumber(const std::filesystem::path& path, int line, const std::string& column,
+                      const std::string& text);
+
 }  // namespace trnsim

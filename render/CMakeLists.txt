@@ -26,5 +26,11 @@ target_link_libraries(trnsim_render PUBLIC trnsim::env trnsim::core)
 # --- Embree scene (lidar area): Embree stays private to render ---
 target_link_libraries(trnsim_render PRIVATE embree)
 # --- EGL/OpenGL renderer and photometry (camera area): EGL, GL and GDAL stay private ---
-target_link_libraries(trnsim_render PRIVATE OpenGL::EGL OpenGL::OpenGL GDAL::GDAL fmt::fmt)
-target_compile_definitions(trnsim_render PUBLIC TRNSIM_HAS_EGL=1)
+target_link_libraries(trnsim_render PRIVATE GDAL::GDAL fmt::fmt)
+# EGL is optional (TRNSIM_WITH_EGL, detected at configure time in the top-level
+# CMakeLists.txt): without it gl_renderer.cpp builds only the config and the
+# factories, which throw "built without EGL", and the ray-cast camera remains.
+if(TRNSIM_HAS_EGL)
+  target_link_libraries(trnsim_render PRIVATE OpenGL::EGL OpenGL::OpenGL)
+  target_compile_definitions(trnsim_render PUBLIC TRNSIM_HAS_EGL=1)
+endif()

@@ -171,8 +171,8 @@ std::string SurfaceModelToString(SurfaceModel model) {
 SurfaceModel StringToSurfaceModel(std::string_view name) {
   if (name == "bilinear") return SurfaceModel::kBilinear;
   if (name == "triangles") return SurfaceModel::kTriangles;
-  throw std::invalid_argument("unknown surface model '" + std::string(name) +
-                              "' (bilinear, triangles)");
+  throw ConfigError("", 0, "surface",
+                    "unknown surface model '" + std::string(name) + "' (bilinear, triangles)");
 }
 
 EmbreeSceneConfig LoadEmbreeSceneConfig(const ConfigNode& node) {
@@ -184,8 +184,8 @@ EmbreeSceneConfig LoadEmbreeSceneConfig(const ConfigNode& node) {
   node.Read("surface", &surface);
   try {
     c.surface = StringToSurfaceModel(surface);
-  } catch (const std::invalid_argument& e) {
-    node.Fail("surface", e.what());
+  } catch (const ConfigError& e) {
+    node.Fail("surface", e.message());
   }
   node.Read("refine_tolerance_m", &c.refine_tolerance_m);
   node.CheckRange("refine_tolerance_m", c.refine_tolerance_m, 0.0, 10.0);

@@ -60,7 +60,7 @@ namespace trnsim {
 
 enum class SurfaceModel { kBilinear, kTriangles };
 std::string SurfaceModelToString(SurfaceModel model);
-/// "bilinear" or "triangles"; throws std::invalid_argument otherwise.
+/// "bilinear" or "triangles"; throws ConfigError (key "surface") otherwise.
 SurfaceModel StringToSurfaceModel(std::string_view name);
 
 struct EmbreeSceneConfig {

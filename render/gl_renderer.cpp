@@ -1,9 +1,11 @@
 #include "render/gl_renderer.h"
 
+#ifdef TRNSIM_HAS_EGL
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
 #define GL_GLEXT_PROTOTYPES 1
 #include <GL/glcorearb.h>
+#endif  // TRNSIM_HAS_EGL
 #include <fmt/format.h>
 #include <malloc.h>
 
@@ -36,17 +38,18 @@ EglPlatform StringToEglPlatform(std::string_view name) {
   for (EglPlatform p : {EglPlatform::kAuto, EglPlatform::kDevice, EglPlatform::kSurfaceless}) {
     if (EglPlatformToString(p) == name) return p;
   }
-  throw std::invalid_argument(
+  throw ConfigError(
+      "", 0, "gl.platform",
       fmt::format("unknown EGL platform '{}' (expected auto, device or surfaceless)", name));
 }
 
 void GlRendererConfig::Validate() const {
   if (shadow_map_size < 16 || shadow_map_size > 16384) {
-    throw std::invalid_argument("shadow_map_size must be in [16, 16384]");
+    throw ConfigError("", 0, "gl.shadow_map_size", "must be in [16, 16384]");
   }
-  if (!(lod_pixels > 0.0)) throw std::invalid_argument("lod_pixels must be > 0");
+  if (!(lod_pixels > 0.0)) throw ConfigError("", 0, "gl.lod_pixels", "must be > 0");
   if (!(gpu_memory_budget_mb > 0.0)) {
-    throw std::invalid_argument("gpu_memory_budget_mb must be > 0");
+    throw ConfigError("", 0, "gpu_memory_budget_mb", "must be > 0");
   }
 }
 
@@ -62,6 +65,7 @@ void TuneMallocForSoftwareRendering() {
   });
 }
 
+#ifdef TRNSIM_HAS_EGL
 // ---------------------------------------------------------------------------
 // EGL context
 // ---------------------------------------------------------------------------
@@ -482,8 +486,8 @@ class EglGlRenderer final : public GlRenderer {
     glGetIntegerv(GL_MAX_TEXTURE_SIZE, &max_tex);
     max_texture_size_ = max_tex;
     if (config_.shadow_map_size > max_texture_size_) {
-      throw DataError("shadow_map_size",
-                      fmt::format("{} exceeds the device's GL_MAX_TEXTURE_SIZE {}",
+      throw ConfigError("", 0, "gl.shadow_map_size",
+                        fmt::format("{} exceeds the device's GL_MAX_TEXTURE_SIZE {}",
                                   config_.shadow_map_size, max_texture_size_));
     }
 
@@ -726,8 +730,8 @@ class EglGlRenderer final : public GlRenderer {
   void CheckBudget(size_t bytes, const char* what) const {
     const double mib = static_cast<double>(bytes) / (1024.0 * 1024.0);
     if (mib > config_.gpu_memory_budget_mb) {
-      throw DataError("gpu_memory_budget_mb",
-                      fmt::format("{} need {:.0f} MiB, more than the GPU memory budget of {:.0f} "
+      throw ConfigError("", 0, "gpu_memory_budget_mb",
+                        fmt::format("{} need {:.0f} MiB, more than the GPU memory budget of {:.0f} "
                                   "MiB",
                                   what, mib, config_.gpu_memory_budget_mb));
     }
@@ -1064,23 +1068,30 @@ class EglGlRenderer final : public GlRenderer {
 };
 
 }  // namespace
+#endif  // TRNSIM_HAS_EGL
 
 std::unique_ptr<GlRenderer> MakeGlRenderer(const TerrainMesh& mesh, const AlbedoMap* albedo,
                                            const GlRendererConfig& config) {
-  if constexpr (!kHasEglRenderer) {
-    throw std::runtime_error("trnsim was built without EGL: no OpenGL renderer available");
-  }
+#ifdef TRNSIM_HAS_EGL
   return std::make_unique<EglGlRenderer>(mesh, albedo, config);
+#else
+  (void)mesh, (void)albedo, (void)config;
+  throw std::runtime_error(
+      "trnsim was built without EGL: no OpenGL renderer available (use renderer: raycast)");
+#endif
 }
 
 std::string DescribeEglContext(EglPlatform platform) {
-  if constexpr (!kHasEglRenderer) {
-    throw std::runtime_error("trnsim was built without EGL: no OpenGL renderer available");
-  }
+#ifdef TRNSIM_HAS_EGL
   TuneMallocForSoftwareRendering();
   EglContext ctx;
   ctx.Create(platform);
   return ctx.description();
+#else
+  (void)platform;
+  throw std::runtime_error(
+      "trnsim was built without EGL: no OpenGL renderer available (use renderer: raycast)");
+#endif
 }
 
 }  // namespace trnsim

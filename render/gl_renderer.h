@@ -47,7 +47,7 @@ inline constexpr bool kHasEglRenderer = false;
 
 enum class EglPlatform { kAuto, kDevice, kSurfaceless };
 std::string EglPlatformToString(EglPlatform platform);
-/// "auto", "device", "surfaceless"; throws std::invalid_argument.
+/// "auto", "device", "surfaceless"; throws ConfigError (key "gl.platform").
 EglPlatform StringToEglPlatform(std::string_view name);
 
 struct GlRendererConfig {
@@ -58,7 +58,7 @@ struct GlRendererConfig {
   double lod_pixels = 1.5;
   /// GPU memory the renderer may use (mesh, targets, shadow map, albedo) [MiB].
   double gpu_memory_budget_mb = 1024.0;
-  /// Throws std::invalid_argument naming the field.
+  /// Throws ConfigError naming the YAML key (no file or line: see core/errors.h).
   void Validate() const;
 };
 

@@ -1,20 +1,23 @@
 #include "render/scene_renderer.h"
 
 #include <cmath>
-#include <stdexcept>
+
+#include "core/errors.h"
 
 namespace trnsim {
 
 void RenderView::Validate() const {
-  if (width <= 0 || height <= 0) throw std::invalid_argument("image width and height must be > 0");
+  if (width <= 0 || height <= 0) {
+    throw ConfigError("", 0, width <= 0 ? "width" : "height", "image width and height must be > 0");
+  }
   if (!(std::isfinite(fx) && fx > 0.0 && std::isfinite(fy) && fy > 0.0)) {
-    throw std::invalid_argument("focal lengths fx, fy must be finite and > 0");
+    throw ConfigError("", 0, "fx", "focal lengths fx, fy must be finite and > 0");
   }
   if (!(std::isfinite(cx) && std::isfinite(cy))) {
-    throw std::invalid_argument("principal point must be finite");
+    throw ConfigError("", 0, "cx", "principal point must be finite");
   }
-  if (!(near_m > 0.0)) throw std::invalid_argument("near_m must be > 0");
-  if (!X_MC.matrix().allFinite()) throw std::invalid_argument("camera pose X_MC is not finite");
+  if (!(near_m > 0.0)) throw ConfigError("", 0, "near_m", "must be > 0");
+  if (!X_MC.matrix().allFinite()) throw ConfigError("", 0, "pose", "camera pose X_MC is not finite");
 }
 
 Eigen::Vector3d RenderView::CalcRayDirection_C(double u, double v) const {

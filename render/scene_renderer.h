@@ -31,7 +31,7 @@ struct RenderView {
   double cx = 0.0;
   double cy = 0.0;
   double near_m = 0.1;  ///< nearest depth drawn
-  /// Throws std::invalid_argument (sizes <= 0, non-finite focal lengths...).
+  /// Throws ConfigError naming the camera key (sizes <= 0, non-finite focal lengths...).
   void Validate() const;
   /// Unit direction in C of the ray through pixel centre (u, v).
   Eigen::Vector3d CalcRayDirection_C(double u, double v) const;

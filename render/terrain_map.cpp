@@ -1,16 +1,16 @@
 #include "render/terrain_map.h"
 
-#include <stdexcept>
-
+#include "core/errors.h"
 #include "core/output.h"
 
 namespace trnsim {
 
 void WriteTerrainMap(const TerrainSource& terrain, const LandingFrame& L, double half_width_m,
                      int n, const std::filesystem::path& path) {
-  if (n < 2) throw std::invalid_argument("WriteTerrainMap: n must be >= 2");
-  if (!(half_width_m > 0.0))
-    throw std::invalid_argument("WriteTerrainMap: half_width_m must be > 0");
+  if (n < 2) throw ConfigError("", 0, "output.terrain_map_points", "must be >= 2");
+  if (!(half_width_m > 0.0)) {
+    throw ConfigError("", 0, "output.terrain_map_half_width_m", "must be > 0");
+  }
   AtomicOutputFile file(path);
   std::ofstream& out = file.stream();
   out << "east_m,north_m,height_m\n";

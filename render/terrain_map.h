@@ -15,8 +15,8 @@
 
 namespace trnsim {
 
-/// Writes the terrain map (see above). Throws std::invalid_argument unless
-/// n >= 2 and half_width_m > 0 (programmer inputs), DataError when the file
+/// Writes the terrain map (see above). Throws ConfigError (keys of `output:`) unless
+/// n >= 2 and half_width_m > 0, DataError when the file
 /// cannot be written. Cells outside the terrain's coverage are written as nan.
 void WriteTerrainMap(const TerrainSource& terrain, const LandingFrame& L, double half_width_m,
                      int n, const std::filesystem::path& path);

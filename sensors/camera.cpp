@@ -150,8 +150,8 @@ CameraConfig LoadCameraConfig(const ConfigNode& node) {
       p.Read("model", &m);
       try {
         ph.model = StringToPhotometricModel(m);
-      } catch (const std::invalid_argument& ex) {
-        p.Fail("model", ex.what());
+      } catch (const ConfigError& ex) {
+        p.Fail("model", ex.message());
       }
     }
     p.Read("albedo", &ph.albedo);
@@ -192,8 +192,8 @@ CameraConfig LoadCameraConfig(const ConfigNode& node) {
       g.Read("platform", &pl);
       try {
         c.gl.platform = StringToEglPlatform(pl);
-      } catch (const std::invalid_argument& ex) {
-        g.Fail("platform", ex.what());
+      } catch (const ConfigError& ex) {
+        g.Fail("platform", ex.message());
       }
     }
     g.Read("shadow_map_size", &c.gl.shadow_map_size);

@@ -6,5 +6,7 @@ trnsim_add_test(terrain_map SOURCES terrain_map_test.cpp LIBS trnsim::render)
 trnsim_add_test(embree_scene SOURCES embree_scene_test.cpp LIBS trnsim::render)
 # --- renderer (camera area) ---
 trnsim_add_test(photometry SOURCES photometry_test.cpp LIBS trnsim::render)
-trnsim_add_test(gl_renderer SOURCES gl_renderer_test.cpp LIBS trnsim::render)
+if(TRNSIM_HAS_EGL)  # the EGL renderer is optional (see the top-level CMakeLists.txt)
+  trnsim_add_test(gl_renderer SOURCES gl_renderer_test.cpp LIBS trnsim::render)
+endif()
 trnsim_add_test(terrain_mesh SOURCES terrain_mesh_test.cpp LIBS trnsim::render)

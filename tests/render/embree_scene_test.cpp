@@ -327,7 +327,7 @@ TEST(EmbreeScene, BadLayersAreConfigErrors) {
   EXPECT_THROW(EmbreeScene(plane, PlanSceneLayers(plane, L, {}), cfg), ConfigError);
   EXPECT_EQ(StringToSurfaceModel(SurfaceModelToString(SurfaceModel::kTriangles)),
             SurfaceModel::kTriangles);
-  EXPECT_THROW(StringToSurfaceModel("quads"), std::invalid_argument);
+  EXPECT_THROW(StringToSurfaceModel("quads"), ConfigError);
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "core/errors.h"
 #include "core/output.h"
 #include "tests/render/terrain_doubles.h"
 #include "tests/test_util.h"
@@ -51,8 +52,8 @@ TEST(TerrainMap, RejectsDegenerateGrids) {
   const ConstantTerrain flat(0.0);
   const LandingFrame L(0.0, 0.0);
   const auto dir = testing::MakeTempDir("terrain_map_bad");
-  EXPECT_THROW(WriteTerrainMap(flat, L, 100.0, 1, dir / "a.csv"), std::invalid_argument);
-  EXPECT_THROW(WriteTerrainMap(flat, L, 0.0, 5, dir / "a.csv"), std::invalid_argument);
+  EXPECT_THROW(WriteTerrainMap(flat, L, 100.0, 1, dir / "a.csv"), ConfigError);
+  EXPECT_THROW(WriteTerrainMap(flat, L, 0.0, 5, dir / "a.csv"), ConfigError);
 }
 
 }  // namespace

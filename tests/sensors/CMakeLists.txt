@@ -9,3 +9,6 @@ trnsim_add_test(lidar_sensors
   LIBS trnsim::sensors)
 # --- camera (camera area) ---
 trnsim_add_test(camera SOURCES camera_test.cpp LIBS trnsim::sensors nlohmann_json::nlohmann_json)
+# --- EGL as a configure-time option (ray-cast camera without EGL) ---
+trnsim_add_test(egl_option SOURCES egl_option_test.cpp LIBS trnsim::sensors trnsim::render)
+target_compile_definitions(test_egl_option PRIVATE TRNSIM_EXPECT_EGL=$<BOOL:${TRNSIM_HAS_EGL}>)
