@@ -326,9 +326,17 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
                        {"approach_velocity_mps", Num(fr.gate_velocity_error_L.norm())},
                        {"vertical_descent_position_m", Num(fr.vd_position_error_L.norm())},
                        {"vertical_descent_velocity_mps", Num(fr.vd_velocity_error_L.norm())}};
-  js["reference"] = {{"landed_mass_kg", 27155.0}, {"descent_propellant_kg", 15129.0}};
-  if (td) {
-    js["reference"]["landed_mass_error_percent"] = Num(100.0 * (m_end - 27155.0) / 27155.0);
+  if (sc.reference) {  // the scenario's own reference values (none: no comparison)
+    nlohmann::json ref = nlohmann::json::object();
+    if (sc.reference->landed_mass_kg) ref["landed_mass_kg"] = *sc.reference->landed_mass_kg;
+    if (sc.reference->descent_propellant_kg) {
+      ref["descent_propellant_kg"] = *sc.reference->descent_propellant_kg;
+    }
+    if (td && sc.reference->landed_mass_kg) {
+      const double m_ref = *sc.reference->landed_mass_kg;
+      ref["landed_mass_error_percent"] = Num(100.0 * (m_end - m_ref) / m_ref);
+    }
+    js["reference"] = ref;
   }
   nlohmann::json sensors = nlohmann::json::object();
   for (const auto& m : models) sensors[m->name()] = {{"samples", m->samples()}};

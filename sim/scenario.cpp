@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <cstdlib>
+#include <vector>
 
 #include "core/errors.h"
 #include "core/output.h"
@@ -38,6 +40,7 @@ sensors:
   altimeter: {rate_hz: 5}
   velocimeter: {rate_hz: 5}
 output: {rate_hz: 1, terrain_map_half_width_m: 12000, terrain_map_points: 97}
+reference: {landed_mass_kg: 27155, descent_propellant_kg: 15129}   # REFERENCE.md (LSAM)
 )YAML";
 
 }  // namespace
@@ -210,6 +213,21 @@ ScenarioConfig LoadScenario(const ConfigNode& root) {
                     s.flight.max_touchdown_horizontal_speed_mps);
     l.Finish();
   }
+  if (root.Has("reference")) {
+    const ConfigNode r = root.Child("reference");
+    ReferenceValues ref;
+    for (const char* key : {"landed_mass_kg", "descent_propellant_kg"}) {
+      if (!r.Has(key)) continue;
+      double v = 0.0;
+      r.Read(key, &v);
+      r.CheckPositive(key, v);
+      (std::string(key) == "landed_mass_kg" ? ref.landed_mass_kg : ref.descent_propellant_kg) = v;
+    }
+    r.Finish();
+    s.reference = ref;
+  } else {
+    root.MarkUsed("reference");
+  }
   root.Finish();
   return s;
 }
@@ -221,6 +239,108 @@ ScenarioConfig LoadScenarioFile(const std::filesystem::path& path) {
 ScenarioConfig LoadEmbeddedNominalScenario() {
   return LoadScenario(ConfigNode::LoadString(kEmbeddedNominal, "<embedded nominal scenario>", "."));
 }
+
+namespace {
+
+// Degrees that read back (ConfigNode::ReadDegrees: deg * pi / 180) as exactly
+// `rad`: the shortest decimal near rad * 180 / pi that does, so that a
+// resolved config replays bit for bit.
+std::string FormatDegrees(double rad) {
+  constexpr double kDeg = 3.14159265358979323846 / 180.0;
+  const double d0 = rad / kDeg;
+  std::vector<double> candidates = {d0};
+  double up = d0, down = d0;
+  for (int k = 0; k < 4; ++k) {
+    candidates.push_back(up = std::nextafter(up, 1e300));
+    candidates.push_back(down = std::nextafter(down, -1e300));
+  }
+  for (int digits = 15; digits <= 17; ++digits) {
+    for (double d : candidates) {
+      const std::string text = fmt::format("{:.{}g}", d, digits);
+      if (std::strtod(text.c_str(), nullptr) * kDeg == rad) return text;
+    }
+  }
+  return FormatDouble(d0);
+}
+
+std::string Quoted(const std::filesystem::path& p) { return "\"" + p.string() + "\""; }
+
+std::string FormatDemOptions(const DemConfig& d) {
+  std::string out = fmt::format("interpolation: {}, ", InterpolationToString(d.interpolation));
+  if (d.reference_auto) {
+    out += "reference: auto";
+  } else {
+    out += "reference: " + ReferenceKindToString(d.reference.kind);
+    if (d.reference.kind == ReferenceSurface::Kind::kSphere) {
+      out += ", sphere_radius_m: " + FormatDouble(d.reference.equatorial_radius_m);
+    } else if (d.reference.kind == ReferenceSurface::Kind::kEllipsoid) {
+      out += ", ellipsoid_a_m: " + FormatDouble(d.reference.equatorial_radius_m) +
+             ", ellipsoid_b_m: " + FormatDouble(d.reference.polar_radius_m);
+    }
+  }
+  out += fmt::format(", values: {}, band: {}", DemValueKindToString(d.values), d.band);
+  return out;
+}
+
+std::string FormatProcedural(const ProceduralTerrainConfig& p, const std::string& indent) {
+  const CraterConfig& c = p.craters;
+  const RockConfig& r = p.rocks;
+  const RoughnessConfig& g = p.roughness;
+  std::string out;
+  out += fmt::format("{}site_lat_deg: {}\n{}site_lon_deg: {}\n", indent,
+                     FormatDegrees(p.site_lat_rad), indent, FormatDegrees(p.site_lon_rad));
+  out += fmt::format("{}size_m: [{}, {}]\n{}resolution_m: {}\n{}base_height_m: {}\n{}seed: {}\n",
+                     indent, FormatDouble(p.size_east_m), FormatDouble(p.size_north_m), indent,
+                     FormatDouble(p.resolution_m), indent, FormatDouble(p.base_height_m), indent,
+                     p.seed);
+  out += fmt::format(
+      "{}craters: {{enabled: {}, sfd_k: {}, sfd_exponent: {}, d_min_m: {}, d_max_m: {}, "
+      "degradation: {{model: {}, tau_max: {}, kappa_t_m2: {}}}, list: [",
+      indent, c.enabled ? "true" : "false", FormatDouble(c.sfd_k), FormatDouble(c.sfd_exponent),
+      FormatDouble(c.d_min_m), FormatDouble(c.d_max_m), DegradationModelToString(c.degradation),
+      FormatDouble(c.tau_max), FormatDouble(c.kappa_t_m2));
+  for (size_t i = 0; i < c.list.size(); ++i) {
+    const CraterSpec& k = c.list[i];
+    out += fmt::format("{}{{x_m: {}, y_m: {}, diameter_m: {}, tau: {}}}", i ? ", " : "",
+                       FormatDouble(k.x_m), FormatDouble(k.y_m), FormatDouble(k.diameter_m),
+                       FormatDouble(k.tau));
+  }
+  out += "]}\n";
+  out += fmt::format(
+      "{}rocks: {{enabled: {}, k: {}, d_min_m: {}, d_max_m: {}, height_ratio: {}, shape: {}}}\n",
+      indent, r.enabled ? "true" : "false", FormatDouble(r.k), FormatDouble(r.d_min_m),
+      FormatDouble(r.d_max_m), FormatDouble(r.height_ratio), RockShapeToString(r.shape));
+  out += fmt::format(
+      "{}roughness: {{enabled: {}, hurst: {}, rms_m: {}, reference_scale_m: {}, "
+      "min_wavelength_m: {}}}\n",
+      indent, g.enabled ? "true" : "false", FormatDouble(g.hurst), FormatDouble(g.rms_m),
+      FormatDouble(g.reference_scale_m), FormatDouble(g.min_wavelength_m));
+  return out;
+}
+
+std::string FormatTerrain(const TerrainStackConfig& t) {
+  std::string out = "terrain:\n";
+  if (t.base) {
+    out += "  base: {dem: " + Quoted(t.base->path) + ", " + FormatDemOptions(*t.base) + "}\n";
+  } else {
+    out += "  base: ellipsoid\n";
+  }
+  out += t.layers.empty() ? "  layers: []\n" : "  layers:\n";
+  for (const TerrainLayerConfig& l : t.layers) {
+    if (l.kind == TerrainLayerConfig::Kind::kProcedural) {
+      out += "    - procedural:\n" + FormatProcedural(l.procedural, "        ");
+      out += "      ";
+    } else {
+      out += "    - dem: " + Quoted(l.dem.path) + "\n";
+      out += "      " + FormatDemOptions(l.dem) + "\n      ";
+    }
+    out += fmt::format("mode: {}\n      blend_margin_m: {}\n", BlendModeToString(l.options.mode),
+                       FormatDouble(l.options.blend_margin_m));
+  }
+  return out;
+}
+
+}  // namespace
 
 std::string FormatResolvedScenario(const ScenarioConfig& s) {
   const auto& v = s.vehicle;
@@ -241,32 +361,13 @@ std::string FormatResolvedScenario(const ScenarioConfig& s) {
     out += fmt::format("  rcs: {{count: {}, thrust_n: {}, isp_s: {}}}\n", v.rcs.count,
                        FormatDouble(v.rcs.thrust_n), FormatDouble(v.rcs.isp_s));
   }
-  out +=
-      fmt::format("site: {{lat_deg: {}, lon_deg: {}}}\n", FormatDouble(s.site_lat_rad * kRadToDeg),
-                  FormatDouble(s.site_lon_rad * kRadToDeg));
+  out += fmt::format("site: {{lat_deg: {}, lon_deg: {}}}\n", FormatDegrees(s.site_lat_rad),
+                     FormatDegrees(s.site_lon_rad));
   out += fmt::format("gravity: {{model: \"{}\", degree: {}, targeting_degree: {}}}\n",
                      s.gravity.spec, s.gravity.degree, s.gravity.targeting_degree);
-  out += "terrain:\n";
-  out += std::string("  base: ") +
-         (s.terrain.base ? "\"" + s.terrain.base->path.string() + "\"" : "ellipsoid") + "\n";
-  out += "  layers:\n";
-  for (const auto& l : s.terrain.layers) {
-    if (l.kind == TerrainLayerConfig::Kind::kProcedural) {
-      const auto& p = l.procedural;
-      out += fmt::format(
-          "    - procedural: {{site_lat_deg: {}, site_lon_deg: {}, size_m: [{}, {}], resolution_m: "
-          "{}, "
-          "base_height_m: {}, seed: {}}}\n",
-          FormatDouble(p.site_lat_rad * kRadToDeg), FormatDouble(p.site_lon_rad * kRadToDeg),
-          FormatDouble(p.size_east_m), FormatDouble(p.size_north_m), FormatDouble(p.resolution_m),
-          FormatDouble(p.base_height_m), p.seed);
-    } else {
-      out += fmt::format("    - dem: \"{}\"\n", l.dem.path.string());
-    }
-  }
+  out += FormatTerrain(s.terrain);
   out += fmt::format("orbit: {{altitude_m: {}, initial_phase_deg: {}}}\n",
-                     FormatDouble(s.orbit.altitude_m),
-                     FormatDouble(s.orbit.initial_phase_rad * kRadToDeg));
+                     FormatDouble(s.orbit.altitude_m), FormatDegrees(s.orbit.initial_phase_rad));
   out += fmt::format("deorbit: {{burn: {}, delta_v_mps: {}}}\n",
                      BurnModelToString(s.flight.burn_model), FormatDouble(s.deorbit_delta_v_mps));
   out += fmt::format("pdi: {{altitude_m: {}}}\n", FormatDouble(s.flight.pdi_altitude_m));
@@ -275,7 +376,7 @@ std::string FormatResolvedScenario(const ScenarioConfig& s) {
   out += fmt::format(
       "  approach: {{gate_height_m: {}, gate_range_m: {}, duration_s: {}, azimuth_deg: {}}}\n",
       FormatDouble(g.approach.gate_height_m), FormatDouble(g.approach.gate_range_m),
-      FormatDouble(g.approach.duration_s), FormatDouble(g.approach.azimuth_rad * kRadToDeg));
+      FormatDouble(g.approach.duration_s), FormatDegrees(g.approach.azimuth_rad));
   const auto& vd = g.vertical_descent;
   out += fmt::format(
       "  vertical_descent: {{start_height_m: {}, deceleration_mps2: {}, touchdown_speed_mps: {}, "
@@ -301,7 +402,7 @@ std::string FormatResolvedScenario(const ScenarioConfig& s) {
       t.optimize_iterations, FormatDouble(t.scan_start_fraction), FormatDouble(t.scan_growth));
   if (s.sensors) {
     out += "sensors:\n";
-    std::string dump = s.sensors->Dump();
+    std::string dump = s.sensors->DumpResolvingFilePaths();  // sensor files, absolute
     size_t pos = 0;
     while (pos < dump.size()) {
       const size_t nl = dump.find('\n', pos);
@@ -320,6 +421,17 @@ std::string FormatResolvedScenario(const ScenarioConfig& s) {
       FormatDouble(s.flight.max_flight_time_s),
       FormatDouble(s.flight.max_touchdown_vertical_speed_mps),
       FormatDouble(s.flight.max_touchdown_horizontal_speed_mps));
+  if (s.reference) {
+    std::string fields;
+    if (s.reference->landed_mass_kg) {
+      fields += "landed_mass_kg: " + FormatDouble(*s.reference->landed_mass_kg);
+    }
+    if (s.reference->descent_propellant_kg) {
+      fields += std::string(fields.empty() ? "" : ", ") +
+                "descent_propellant_kg: " + FormatDouble(*s.reference->descent_propellant_kg);
+    }
+    out += "reference: {" + fields + "}\n";
+  }
   return out;
 }
 

@@ -5,7 +5,7 @@
 //
 //   name: nominal_lsam
 //   seed: 1                      # RNG streams (core/rng.h)
-//   perfect_nav: true            # guidance flies on truth (the nav filter is a later issue)
+//   perfect_nav: true            # guidance flies on truth (false needs the nav filter, not built)
 //   vehicle: ../vehicles/lsam.yaml
 //   site: {lat_deg: 0.0, lon_deg: 23.5}
 //   gravity: {model: builtin, degree: -1, targeting_degree: 8}   # point-mass | builtin | PATH.cof
@@ -18,6 +18,13 @@
 //   sensors: {altimeter: {rate_hz: 5}, velocimeter: {rate_hz: 5}}
 //   output: {rate_hz: 1, terrain_map_half_width_m: 15000, terrain_map_points: 121}
 //   limits: {max_flight_time_s: 30000, max_touchdown_vertical_speed_mps: 3, ...}
+//   reference: {landed_mass_kg: 27155, descent_propellant_kg: 15129}   # optional
+//
+// `reference:` holds the numbers a run is compared with (REFERENCE.md for the
+// LSAM); summary.json carries a `reference` block only when the scenario has one.
+// FormatResolvedScenario writes every value back (defaults included, file
+// paths absolute, angles as the exact degrees read), so that
+// `trnsim run DIR/config.resolved.yaml` replays the run byte for byte.
 
 #include <filesystem>
 #include <optional>
@@ -44,6 +51,12 @@ struct OutputConfig {
   int terrain_map_points = 121;
 };
 
+/// Reference values a run is compared with (summary.json "reference").
+struct ReferenceValues {
+  std::optional<double> landed_mass_kg;
+  std::optional<double> descent_propellant_kg;
+};
+
 struct ScenarioConfig {
   std::string name = "scenario";
   std::string source;  ///< file name (or "<embedded nominal>")
@@ -63,6 +76,7 @@ struct ScenarioConfig {
   double deorbit_delta_v_mps = 18.0;
   std::optional<ConfigNode> sensors;  ///< the `sensors:` mapping (built by the registry)
   OutputConfig output;
+  std::optional<ReferenceValues> reference;  ///< absent: no comparison in summary.json
 };
 
 /// Loads and validates a scenario (throws ConfigError / DataError).

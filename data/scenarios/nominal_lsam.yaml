@@ -31,3 +31,5 @@ sensors:
   altimeter: {rate_hz: 5}
   velocimeter: {rate_hz: 5}
 output: {rate_hz: 1, terrain_map_half_width_m: 12000, terrain_map_points: 97}
+# The numbers this run is compared with in summary.json (REFERENCE.md, the LSAM).
+reference: {landed_mass_kg: 27155, descent_propellant_kg: 15129}

@@ -1,7 +1,8 @@
 # Nominal robotic-lander descent (REFERENCE.md: Fisher & Striepe, AAS 07-119): de-orbit
 # from a 100 km circular orbit, PDI at 19.3 km, approach gate at 1.2 km,
 # vertical descent from 97 m. Builtin gravity, procedural terrain at an
-# equatorial site. Run: trnsim run data/scenarios/nominal_lsam.yaml --out run-robotic
+# equatorial site. Run: trnsim run data/scenarios/nominal_robotic.yaml --out run-robotic
+# No `reference:` block: the reference numbers (REFERENCE.md) are the LSAM's.
 name: nominal_robotic
 seed: 1
 perfect_nav: true

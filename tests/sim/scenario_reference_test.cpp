@@ -1,0 +1,79 @@
+// The optional `reference:` block of a scenario, and summary.json's comparison.
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+
+#include "core/config.h"
+#include "core/errors.h"
+#include "core/output.h"
+#include "sim/scenario.h"
+#include "tests/test_util.h"
+
+namespace trnsim {
+namespace {
+
+ScenarioConfig LoadShippedWith(const std::string& file, const std::string& extra) {
+  const std::filesystem::path dir = testing::SourceDir() / "data/scenarios";
+  std::string text = ReadTextFile(dir / file);
+  text += extra;
+  return LoadScenario(ConfigNode::LoadString(text, file, dir));
+}
+
+TEST(ScenarioReference, ShippedLsamScenariosCarryTheLsamReference) {
+  for (const char* file : {"nominal_lsam.yaml", "nominal_lsam_sensors.yaml"}) {
+    const ScenarioConfig s = LoadShippedWith(file, "");
+    ASSERT_TRUE(s.reference.has_value()) << file;
+    EXPECT_EQ(s.reference->landed_mass_kg, 27155.0) << file;  // REFERENCE.md
+    EXPECT_EQ(s.reference->descent_propellant_kg, 15129.0) << file;
+  }
+  EXPECT_TRUE(LoadEmbeddedNominalScenario().reference.has_value());
+}
+
+TEST(ScenarioReference, RoboticScenarioHasNone) {
+  EXPECT_FALSE(LoadShippedWith("nominal_robotic.yaml", "").reference.has_value());
+}
+
+TEST(ScenarioReference, BadReferenceNamesTheKey) {
+  try {
+    (void)LoadShippedWith("nominal_robotic.yaml", "reference: {landed_mass: 100}\n");
+    ADD_FAILURE() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key(), "reference.landed_mass");
+  }
+  try {
+    (void)LoadShippedWith("nominal_robotic.yaml", "reference: {landed_mass_kg: -1}\n");
+    ADD_FAILURE() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key(), "reference.landed_mass_kg");
+  }
+}
+
+TEST(ScenarioReference, ResolvedConfigKeepsTheReferenceAndFullProceduralSettings) {
+  const ScenarioConfig s = LoadShippedWith("nominal_lsam.yaml", "");
+  const std::string text = FormatResolvedScenario(s);
+  EXPECT_NE(text.find("reference: {landed_mass_kg: 27155, descent_propellant_kg: 15129}"),
+            std::string::npos)
+      << text;
+  // The resolved text loads back into the same terrain settings.
+  const ScenarioConfig r = LoadScenario(ConfigNode::LoadString(text, "resolved.yaml", "/"));
+  ASSERT_EQ(r.terrain.layers.size(), 1u);
+  const ProceduralTerrainConfig& p = s.terrain.layers[0].procedural;
+  const ProceduralTerrainConfig& q = r.terrain.layers[0].procedural;
+  EXPECT_EQ(q.roughness.rms_m, p.roughness.rms_m);
+  EXPECT_EQ(q.roughness.reference_scale_m, p.roughness.reference_scale_m);
+  EXPECT_EQ(q.craters.d_max_m, p.craters.d_max_m);
+  EXPECT_EQ(q.rocks.k, p.rocks.k);
+  EXPECT_EQ(q.site_lat_rad, p.site_lat_rad);
+  EXPECT_EQ(q.site_lon_rad, p.site_lon_rad);
+  EXPECT_EQ(r.site_lon_rad, s.site_lon_rad);
+  EXPECT_EQ(r.orbit.initial_phase_rad, s.orbit.initial_phase_rad);
+  EXPECT_EQ(r.guidance.approach.azimuth_rad, s.guidance.approach.azimuth_rad);
+  EXPECT_EQ(r.terrain.layers[0].options.mode, s.terrain.layers[0].options.mode);
+  EXPECT_TRUE(r.reference.has_value());
+}
+
+}  // namespace
+}  // namespace trnsim
