@@ -13,14 +13,21 @@ target_compile_definitions(trnsim_test_util PUBLIC
 target_compile_definitions(trnsim_test_util PRIVATE TRNSIM_CLI="$<TARGET_FILE:trnsim>")
 trnsim_target_options(trnsim_test_util)
 
-# trnsim_add_test(NAME SOURCES a.cpp ... LIBS trnsim::env ...)
+# trnsim_add_test(NAME SOURCES a.cpp ... LIBS trnsim::env ... [LABELS e2e])
+# Every test carries a CTest label: `unit` (the default: fast, run under the
+# sanitizers in CI, `ctest -L unit`) or `e2e` (whole descents or CLI runs of
+# tens of seconds each; `ctest -L e2e`). Label an executable e2e when its tests
+# fly scenarios.
 function(trnsim_add_test name)
-  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  if(NOT T_LABELS)
+    set(T_LABELS unit)
+  endif()
   add_executable(test_${name} ${T_SOURCES})
   target_link_libraries(test_${name} PRIVATE trnsim_test_util ${T_LIBS})
   trnsim_target_options(test_${name})
   add_dependencies(test_${name} trnsim)
-  gtest_discover_tests(test_${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+  gtest_discover_tests(test_${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS "${T_LABELS}")
 endfunction()
 
 add_subdirectory(core)
@@ -29,3 +36,4 @@ add_subdirectory(render)
 add_subdirectory(sensors)
 add_subdirectory(sim)
 add_subdirectory(apps)
+add_subdirectory(docs)
