@@ -1,5 +1,6 @@
 add_executable(trnsim
   main.cpp
+  cli.cpp
   cli_util.cpp
   cmd_gravity.cpp
   cmd_terrain.cpp

@@ -203,8 +203,8 @@ void Run(const GravityArgs& args) {
 
 }  // namespace
 
-void AddGravityCommand(CLI::App& app) {
-  CLI::App* cmd = app.add_subcommand(
+void AddGravityCommand(CliCommand& app) {
+  CliCommand* cmd = app.add_subcommand(
       "gravity",
       "Gravity potential U and acceleration a = grad U in the Moon-fixed frame M at a point or a "
       "CSV of points");

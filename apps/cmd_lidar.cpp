@@ -172,11 +172,11 @@ void LidarAlongScenario(const LidarArgs& a) {
 
 }  // namespace
 
-void AddLidarCommand(CLI::App& app) {
+void AddLidarCommand(CliCommand& app) {
   auto args = std::make_shared<LidarArgs>();
-  CLI::App* cmd = app.add_subcommand(
+  CliCommand* cmd = app.add_subcommand(
       "lidar", "Flash-LIDAR frames (Embree ray casting) of a DEM from a pose, or along a scenario");
-  cmd->add_option("--dem", args->dem, "DEM (GeoTIFF, PDS, ISIS3)")->check(CLI::ExistingFile);
+  cmd->add_option("--dem", args->dem, "DEM (GeoTIFF, PDS, ISIS3)")->check_existing_file();
   cmd->add_option("--site", args->site, "Landing-frame origin LAT,LON [deg] (default: DEM centre)");
   cmd->add_option("--pose", args->pose,
                   "Sensor pose X_LS \"x y z roll pitch yaw\" (m ENU, deg; zeros look straight "
@@ -185,7 +185,7 @@ void AddLidarCommand(CLI::App& app) {
   cmd->add_option("--seed", args->seed, "Noise seed")->capture_default_str();
   cmd->add_option("--time-s", args->time_s, "Time stamp of the frame [s]")->capture_default_str();
   cmd->add_option("--scenario", args->scenario, "Scenario YAML (frames along its trajectory)")
-      ->check(CLI::ExistingFile);
+      ->check_existing_file();
   cmd->add_option("--times", args->times, "Frame times [s since the epoch], comma separated");
   cmd->add_option("--out", args->out, "Output folder")->required();
   cmd->callback([args] {

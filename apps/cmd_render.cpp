@@ -217,12 +217,11 @@ void RenderAlongScenario(const RenderArgs& args) {
 
 }  // namespace
 
-void AddRenderCommand(CLI::App& app) {
+void AddRenderCommand(CliCommand& app) {
   auto args = std::make_shared<RenderArgs>();
-  CLI::App* cmd = app.add_subcommand(
+  CliCommand* cmd = app.add_subcommand(
       "render", "Render camera frames (headless EGL) of a DEM from a pose, or along a scenario");
-  cmd->add_option("--dem", args->dem, "DEM (GeoTIFF, PDS, ISIS3) to render")
-      ->check(CLI::ExistingFile);
+  cmd->add_option("--dem", args->dem, "DEM (GeoTIFF, PDS, ISIS3) to render")->check_existing_file();
   cmd->add_option("--site", args->site, "Landing-frame origin LAT,LON [deg] (default: DEM centre)");
   cmd->add_option(
       "--pose", args->pose,
@@ -235,7 +234,7 @@ void AddRenderCommand(CLI::App& app) {
   cmd->add_option("--seed", args->seed, "Noise seed")->capture_default_str();
   cmd->add_option("--time-s", args->time_s, "Time stamp of the frame [s]")->capture_default_str();
   cmd->add_option("--scenario", args->scenario, "Scenario YAML (batch along its trajectory)")
-      ->check(CLI::ExistingFile);
+      ->check_existing_file();
   cmd->add_option("--times", args->times, "Frame times [s since the epoch], comma separated");
   cmd->add_option("--out", args->out, "Output folder")->required();
   cmd->callback([args] {

@@ -11,8 +11,8 @@
 
 namespace trnsim::apps {
 
-void AddReportCommand(CLI::App& app) {
-  CLI::App* cmd = app.add_subcommand(
+void AddReportCommand(CliCommand& app) {
+  CliCommand* cmd = app.add_subcommand(
       "report",
       "Plot a run directory into DIR/plots/: altitude, altimeter, velocimeter, topographic map");
   auto dir = std::make_shared<std::string>();

@@ -19,7 +19,7 @@
 
 namespace trnsim::apps {
 
-void AddRunCommand(CLI::App& app) {
+void AddRunCommand(CliCommand& app) {
   struct Options {
     std::string scenario;
     std::string out;
@@ -27,7 +27,7 @@ void AddRunCommand(CLI::App& app) {
     double progress_s = 2.0;
   };
   auto opt = std::make_shared<Options>();
-  CLI::App* cmd = app.add_subcommand(
+  CliCommand* cmd = app.add_subcommand(
       "run",
       "Target and fly a descent (no scenario: the embedded nominal LSAM into ./run-nominal/)");
   cmd->add_option("scenario", opt->scenario, "Scenario YAML (data/scenarios/*.yaml)");

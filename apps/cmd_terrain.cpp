@@ -130,13 +130,13 @@ void RunQuery(const QueryArgs& a) {
 
 }  // namespace
 
-void AddTerrainCommand(CLI::App& app) {
-  CLI::App* terrain = app.add_subcommand(
+void AddTerrainCommand(CliCommand& app) {
+  CliCommand* terrain = app.add_subcommand(
       "terrain", "Procedural terrain generation and DEM queries (heights above the ellipsoid)");
   terrain->require_subcommand(1);
 
   auto gen = std::make_shared<GenerateArgs>();
-  CLI::App* g = terrain->add_subcommand(
+  CliCommand* g = terrain->add_subcommand(
       "generate", "Generate procedural terrain from a YAML config and write it as a GeoTIFF");
   g->add_option("config", gen->config,
                 "Procedural terrain config (e.g. data/terrain/procedural_site.yaml)")
@@ -147,7 +147,7 @@ void AddTerrainCommand(CLI::App& app) {
   g->callback([gen] { RunGenerate(*gen); });
 
   auto q = std::make_shared<QueryArgs>();
-  CLI::App* qc = terrain->add_subcommand(
+  CliCommand* qc = terrain->add_subcommand(
       "query",
       "Print {\"height_m\", \"slope_deg\", \"reference\"} of a DEM at a point as one JSON line");
   qc->add_option(

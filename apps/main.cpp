@@ -20,12 +20,13 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.parse_complete_callback([&] { trnsim::InitLogging(log_level); });
 
-  trnsim::apps::AddGravityCommand(app);
-  trnsim::apps::AddTerrainCommand(app);
-  trnsim::apps::AddRunCommand(app);
-  trnsim::apps::AddReportCommand(app);
-  trnsim::apps::AddLidarCommand(app);
-  trnsim::apps::AddRenderCommand(app);
+  trnsim::apps::CliCommand commands(&app);
+  trnsim::apps::AddGravityCommand(commands);
+  trnsim::apps::AddTerrainCommand(commands);
+  trnsim::apps::AddRunCommand(commands);
+  trnsim::apps::AddReportCommand(commands);
+  trnsim::apps::AddLidarCommand(commands);
+  trnsim::apps::AddRenderCommand(commands);
 
   try {
     app.parse(argc, argv);

@@ -90,7 +90,8 @@ template <typename Work>
 void Parallel(size_t n, int threads, const Work& work) {
   std::atomic<size_t> next{0};
   auto run = [&] {
-    for (size_t b = next.fetch_add(1024); b < n; b = next.fetch_add(1024)) work(b, std::min(n, b + 1024));
+    for (size_t b = next.fetch_add(1024); b < n; b = next.fetch_add(1024))
+      work(b, std::min(n, b + 1024));
   };
   std::vector<std::thread> pool;
   for (int i = 1; i < threads; ++i) pool.emplace_back(run);
@@ -136,9 +137,8 @@ void BM_BareEmbree16(benchmark::State& state) {
     });
     benchmark::DoNotOptimize(tfar.data());
   }
-  state.counters["rays_per_s"] =
-      benchmark::Counter(static_cast<double>(fx.rays.size()) * state.iterations(),
-                         benchmark::Counter::kIsRate);
+  state.counters["rays_per_s"] = benchmark::Counter(
+      static_cast<double>(fx.rays.size()) * state.iterations(), benchmark::Counter::kIsRate);
 }
 
 void BM_BareEmbree1(benchmark::State& state) {
@@ -172,9 +172,8 @@ void BM_BareEmbree1(benchmark::State& state) {
     });
     benchmark::DoNotOptimize(tfar.data());
   }
-  state.counters["rays_per_s"] =
-      benchmark::Counter(static_cast<double>(fx.rays.size()) * state.iterations(),
-                         benchmark::Counter::kIsRate);
+  state.counters["rays_per_s"] = benchmark::Counter(
+      static_cast<double>(fx.rays.size()) * state.iterations(), benchmark::Counter::kIsRate);
 }
 
 void BM_SensorPathCastRays(benchmark::State& state) {
@@ -186,9 +185,8 @@ void BM_SensorPathCastRays(benchmark::State& state) {
     scene.CastRays(fx.rays, &hits, threads);
     benchmark::DoNotOptimize(hits.data());
   }
-  state.counters["rays_per_s"] =
-      benchmark::Counter(static_cast<double>(fx.rays.size()) * state.iterations(),
-                         benchmark::Counter::kIsRate);
+  state.counters["rays_per_s"] = benchmark::Counter(
+      static_cast<double>(fx.rays.size()) * state.iterations(), benchmark::Counter::kIsRate);
 }
 
 void BM_FlashLidarFrame128x4(benchmark::State& state) {
@@ -213,7 +211,13 @@ void BM_FlashLidarFrame128x4(benchmark::State& state) {
 
 BENCHMARK(BM_BareEmbree16)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 // Args: threads, surface (0 = default config: triangles; 1 = bilinear).
-BENCHMARK(BM_SensorPathCastRays)->Args({1, 0})->Args({2, 0})->Args({1, 1})->Args({2, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_SensorPathCastRays)
+    ->Args({1, 0})
+    ->Args({2, 0})
+    ->Args({1, 1})
+    ->Args({2, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 BENCHMARK(BM_BareEmbree1)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_FlashLidarFrame128x4)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 

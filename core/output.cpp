@@ -66,8 +66,8 @@ double ParseCsvNumber(const std::filesystem::path& path, int line, const std::st
   errno = 0;
   const double value = std::strtod(begin, &end);
   if (text.empty() || end == begin || *end != '\0' || errno == ERANGE) {
-    throw DataError(path, fmt::format("line {}, column {}: '{}' is not a number", line, column,
-                                      text));
+    throw DataError(path,
+                    fmt::format("line {}, column {}: '{}' is not a number", line, column, text));
   }
   return value;
 }

@@ -1,7 +1,7 @@
 #pragma once
 // What guidance knows about the vehicle: the navigation estimate. In
 // `perfect_nav` mode (a scenario switch) the simulator copies truth into it;
-// the navigation filter (nav/, a later issue) will fill it from measurements.
+// the navigation filter (nav/, not built yet) will fill it from measurements.
 // Guidance reads only this struct, never truth.
 
 #include <Eigen/Core>

@@ -63,10 +63,8 @@ std::vector<CellRect> Subtract(const std::vector<CellRect>& rects, const CellRec
       out.push_back(a);
       continue;
     }
-    const CellRect parts[4] = {{a.r0, r0, a.c0, a.c1},
-                               {r1, a.r1, a.c0, a.c1},
-                               {r0, r1, a.c0, c0},
-                               {r0, r1, c1, a.c1}};
+    const CellRect parts[4] = {
+        {a.r0, r0, a.c0, a.c1}, {r1, a.r1, a.c0, a.c1}, {r0, r1, a.c0, c0}, {r0, r1, c1, a.c1}};
     for (const CellRect& p : parts) {
       if (!p.empty()) out.push_back(p);
     }
@@ -97,8 +95,8 @@ struct Layer {
 
 struct Tile {
   int layer = 0;
-  int r0 = 0, c0 = 0;  // first post
-  int nr = 0, nc = 0;  // posts
+  int r0 = 0, c0 = 0;           // first post
+  int nr = 0, nc = 0;           // posts
   std::vector<LayerBox> finer;  // finer layers' boxes overlapping this tile
   bool has_holes = false;
   const Layer* layer_ptr = nullptr;
@@ -266,7 +264,8 @@ std::vector<SceneLayer> PlanSceneLayers(const TerrainSource& terrain, const Land
     // blended heights are sampled at them.
     const std::vector<TerrainLayerInfo> infos = stack->CalcLayerInfo();
     for (size_t i = 0; i < infos.size(); ++i) {
-      layers.push_back(LayerForSource(*infos[i].source, i == 0 ? "base" : "stack_" + std::to_string(i),
+      layers.push_back(LayerForSource(*infos[i].source,
+                                      i == 0 ? "base" : "stack_" + std::to_string(i),
                                       global_spacing_deg, max_posts_per_layer));
     }
   } else {
@@ -351,8 +350,8 @@ struct EmbreeScene::Impl {
   }
 
   void Build(std::vector<std::vector<double>> heights);
-  bool Refine(const Ray& ray, const Eigen::Vector3d& d, unsigned geom, float u, float v,
-              float tfar, const Eigen::Vector3f& ng, RayHit* hit) const;
+  bool Refine(const Ray& ray, const Eigen::Vector3d& d, unsigned geom, float u, float v, float tfar,
+              const Eigen::Vector3f& ng, RayHit* hit) const;
   bool SolveBilinear(const Layer& L, int r, int c, const Eigen::Vector3d& o,
                      const Eigen::Vector3d& d, double* s, double* a, double* b,
                      Eigen::Vector3d* n) const;
@@ -453,10 +452,9 @@ void EmbreeScene::Impl::Build(std::vector<std::vector<double>> heights) {
       if (ca > kTwoPi - 1e-12) ca = 0.0;
       ca /= g.dlon_rad;
       const double cb = ca + fb.lon_span / g.dlon_rad;
-      const CellRect hole_rect = {static_cast<int>(std::ceil(ra - 1e-9)),
-                                  static_cast<int>(std::floor(rb + 1e-9)),
-                                  static_cast<int>(std::ceil(ca - 1e-9)),
-                                  static_cast<int>(std::floor(cb + 1e-9))};
+      const CellRect hole_rect = {
+          static_cast<int>(std::ceil(ra - 1e-9)), static_cast<int>(std::floor(rb + 1e-9)),
+          static_cast<int>(std::ceil(ca - 1e-9)), static_cast<int>(std::floor(cb + 1e-9))};
       if (!hole_rect.empty()) rects = Subtract(rects, hole_rect);
     }
     const int tc = config.tile_cells;
@@ -507,9 +505,9 @@ void EmbreeScene::Impl::Build(std::vector<std::vector<double>> heights) {
     Tile& t = tiles[i];
     const Layer& L = layers[t.layer];
     RTCGeometry geom = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_GRID);
-    auto* vtx = static_cast<float*>(rtcSetNewGeometryBuffer(
-        geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-        static_cast<size_t>(t.nr) * t.nc));
+    auto* vtx = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0,
+                                                            RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+                                                            static_cast<size_t>(t.nr) * t.nc));
     for (int r = 0; r < t.nr; ++r) {
       for (int c = 0; c < t.nc; ++c) {
         const int R = t.r0 + r, C = t.c0 + c;
@@ -525,8 +523,8 @@ void EmbreeScene::Impl::Build(std::vector<std::vector<double>> heights) {
         out[2] = static_cast<float>(q.z());
       }
     }
-    auto* grid = static_cast<RTCGrid*>(
-        rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_GRID, 0, RTC_FORMAT_GRID, sizeof(RTCGrid), 1));
+    auto* grid = static_cast<RTCGrid*>(rtcSetNewGeometryBuffer(
+        geom, RTC_BUFFER_TYPE_GRID, 0, RTC_FORMAT_GRID, sizeof(RTCGrid), 1));
     grid->startVertexID = 0;
     grid->stride = static_cast<unsigned>(t.nc);
     grid->width = static_cast<unsigned short>(t.nc);
@@ -772,8 +770,7 @@ void EmbreeScene::Impl::CastRange(const std::vector<Ray>& rays, std::vector<RayH
       const Ray& ray = rays[i0 + k];
       const double dn = ray.dir_M.norm();
       (*hits)[i0 + k] = RayHit{};
-      if (!(dn > 0) || !std::isfinite(dn) || !ray.origin_M.allFinite() ||
-          !(ray.max_range_m >= 0)) {
+      if (!(dn > 0) || !std::isfinite(dn) || !ray.origin_M.allFinite() || !(ray.max_range_m >= 0)) {
         valid[k] = 0;
         continue;
       }
@@ -823,9 +820,9 @@ EmbreeScene::EmbreeScene(const TerrainSource& terrain, std::vector<SceneLayer> l
     posts += static_cast<int64_t>(l.grid.rows) * l.grid.cols;
   }
   if (posts > config.max_posts) {
-    throw ConfigError("", 0, "scene.max_posts",
-                      std::to_string(posts) + " posts exceed max_posts " +
-                          std::to_string(config.max_posts));
+    throw ConfigError(
+        "", 0, "scene.max_posts",
+        std::to_string(posts) + " posts exceed max_posts " + std::to_string(config.max_posts));
   }
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<std::vector<double>> heights(layers.size());
@@ -864,7 +861,8 @@ EmbreeScene::EmbreeScene(std::vector<SceneLayer> layers, std::vector<std::vector
   }
   for (size_t k = 0; k < layers.size(); ++k) {
     if (heights[k].size() != static_cast<size_t>(layers[k].grid.rows) * layers[k].grid.cols) {
-      throw ConfigError("", 0, "scene.layers", "heights of '" + layers[k].name + "' have the wrong size");
+      throw ConfigError("", 0, "scene.layers",
+                        "heights of '" + layers[k].name + "' have the wrong size");
     }
   }
   impl_->specs = std::move(layers);

@@ -488,7 +488,7 @@ class EglGlRenderer final : public GlRenderer {
     if (config_.shadow_map_size > max_texture_size_) {
       throw ConfigError("", 0, "gl.shadow_map_size",
                         fmt::format("{} exceeds the device's GL_MAX_TEXTURE_SIZE {}",
-                                  config_.shadow_map_size, max_texture_size_));
+                                    config_.shadow_map_size, max_texture_size_));
     }
 
     for (PhotometricModel m : {PhotometricModel::kLambert, PhotometricModel::kLommelSeeliger,
@@ -732,8 +732,8 @@ class EglGlRenderer final : public GlRenderer {
     if (mib > config_.gpu_memory_budget_mb) {
       throw ConfigError("", 0, "gpu_memory_budget_mb",
                         fmt::format("{} need {:.0f} MiB, more than the GPU memory budget of {:.0f} "
-                                  "MiB",
-                                  what, mib, config_.gpu_memory_budget_mb));
+                                    "MiB",
+                                    what, mib, config_.gpu_memory_budget_mb));
     }
   }
 

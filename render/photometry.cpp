@@ -29,11 +29,10 @@ PhotometricModel StringToPhotometricModel(std::string_view name) {
                              PhotometricModel::kLunarLambert, PhotometricModel::kHapke}) {
     if (PhotometricModelToString(m) == name) return m;
   }
-  throw ConfigError(
-      "", 0, "photometry.model",
-      fmt::format(
-          "unknown photometric model '{}' (expected lambert, lommel_seeliger, lunar_lambert or hapke)",
-          name));
+  throw ConfigError("", 0, "photometry.model",
+                    fmt::format("unknown photometric model '{}' (expected lambert, "
+                                "lommel_seeliger, lunar_lambert or hapke)",
+                                name));
 }
 
 double CalcMcEwenL(double phase_deg) {

@@ -17,7 +17,8 @@ void RenderView::Validate() const {
     throw ConfigError("", 0, "cx", "principal point must be finite");
   }
   if (!(near_m > 0.0)) throw ConfigError("", 0, "near_m", "must be > 0");
-  if (!X_MC.matrix().allFinite()) throw ConfigError("", 0, "pose", "camera pose X_MC is not finite");
+  if (!X_MC.matrix().allFinite())
+    throw ConfigError("", 0, "pose", "camera pose X_MC is not finite");
 }
 
 Eigen::Vector3d RenderView::CalcRayDirection_C(double u, double v) const {

@@ -138,10 +138,8 @@ void TerrainMeshConfig::Validate() const {
 
 size_t TerrainMesh::CalcGpuBytes(const TerrainMeshConfig& config, double finest_spacing_m) {
   const Layout l = MakeLayout(config, finest_spacing_m);
-  return CalcGpuBytesOfTiles(config, l,
-                             std::vector<char>(static_cast<size_t>(l.tiles_per_edge) *
-                                                   l.tiles_per_edge,
-                                               1));
+  return CalcGpuBytesOfTiles(
+      config, l, std::vector<char>(static_cast<size_t>(l.tiles_per_edge) * l.tiles_per_edge, 1));
 }
 
 std::vector<uint32_t> TerrainMesh::MakeLevelIndices(int quads) {

@@ -42,8 +42,8 @@ struct AltimeterConfig {  // REFERENCE.md Table 4 / eq. (1)
   double max_speed_mps = 1750.0;
   double bias_sigma_m = 0.5;
   double scale_factor_sigma = 0.001;
-  double noise_fraction_sigma = 0.00025;  ///< p_noise: 1-sigma fraction of range
-  double noise_floor_sigma_m = 0.05;      ///< h_noise
+  double noise_fraction_sigma = 0.00025;                   ///< p_noise: 1-sigma fraction of range
+  double noise_floor_sigma_m = 0.05;                       ///< h_noise
   AltimeterPointing pointing = AltimeterPointing::kNadir;  ///< kBody: boresight_B via R_MB
   Eigen::Vector3d boresight_B = Eigen::Vector3d(0, 0, -1);
 };

@@ -88,7 +88,8 @@ DopplerLidarSample DopplerLidar::CalcSample(const BodyMotion& motion, const RayC
     if (hits[i].hit) b.truth_range_m = hits[i].range_m;
     b.valid = hits[i].hit && b.truth_range_m >= config_.min_range_m &&
               b.truth_range_m <= config_.max_range_m &&
-              std::abs(b.truth_los_mps) <= config_.max_speed_mps && u >= config_.dropout_probability;
+              std::abs(b.truth_los_mps) <= config_.max_speed_mps &&
+              u >= config_.dropout_probability;
     if (!b.valid) continue;
     b.measured_los_mps =
         b.truth_los_mps + velocity_bias_mps_[i] + config_.velocity_noise_sigma_mps * nv;

@@ -72,9 +72,11 @@ struct DopplerLidarSample {
   std::vector<DopplerBeamSample> beams;
   bool velocity_valid = false;
   Eigen::Vector3d truth_v_S = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
-  Eigen::Vector3d measured_v_S = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  Eigen::Vector3d measured_v_S =
+      Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
   Eigen::Vector3d truth_v_M = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
-  Eigen::Vector3d measured_v_M = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  Eigen::Vector3d measured_v_M =
+      Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
   Eigen::Matrix3d cov_v_S = Eigen::Matrix3d::Constant(std::numeric_limits<double>::quiet_NaN());
 };
 

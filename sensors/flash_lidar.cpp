@@ -130,7 +130,8 @@ std::vector<float> FlashLidar::CalcTimeOffsets() const {
     }
     return tau;
   }
-  const double readout = config_.readout_time_s > 0.0 ? config_.readout_time_s : 1.0 / config_.rate_hz;
+  const double readout =
+      config_.readout_time_s > 0.0 ? config_.readout_time_s : 1.0 / config_.rate_hz;
   const double n = static_cast<double>(rows) * cols;
   for (int i = 0; i < rows; ++i) {
     for (int k = 0; k < cols; ++k) {

@@ -88,11 +88,11 @@ struct FlashLidarFrame {
   SimTime t;  ///< frame start
   int rows = 0;
   int cols = 0;
-  Pose X_MS = Pose::Identity();     ///< pose of S at the frame start
-  std::vector<float> range_m;       ///< rows*cols, row-major; NaN = no return
-  std::vector<float> truth_range_m; ///< noise-free footprint mean (NaN when the footprint missed)
-  std::vector<float> spread_m;      ///< max - min sub-ray range (NaN when no sub-ray returned)
-  std::vector<float> time_offset_s; ///< per-pixel timestamp - t
+  Pose X_MS = Pose::Identity();      ///< pose of S at the frame start
+  std::vector<float> range_m;        ///< rows*cols, row-major; NaN = no return
+  std::vector<float> truth_range_m;  ///< noise-free footprint mean (NaN when the footprint missed)
+  std::vector<float> spread_m;       ///< max - min sub-ray range (NaN when no sub-ray returned)
+  std::vector<float> time_offset_s;  ///< per-pixel timestamp - t
   // Point cloud of the returns (one point per valid pixel, pixel order).
   std::vector<Eigen::Vector3f> points_S;  ///< in S at the pixel's time (boresight +z)
   std::vector<Eigen::Vector3d> points_M;  ///< Moon-fixed

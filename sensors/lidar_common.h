@@ -45,7 +45,7 @@ std::vector<Eigen::Vector3d> LoadBeams(const ConfigNode& node, std::string_view 
 /// frame: position advances with v_MB_M, attitude with w_MB_M (angular
 /// velocity of B in M, expressed in M), both held constant.
 struct BodyMotion {
-  KinematicState truth;                                ///< at truth.t
+  KinematicState truth;                              ///< at truth.t
   Eigen::Vector3d w_MB_M = Eigen::Vector3d::Zero();  ///< [rad/s]
   /// X_MB at truth.t + dt_s.
   Pose CalcX_MB(double dt_s) const;

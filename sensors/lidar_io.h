@@ -43,15 +43,16 @@ Eigen::Vector2d WriteRangePreviewPng(const std::filesystem::path& path,
 /// A point cloud as read back from PCD/PLY: named fields, one row per point.
 struct PointCloudFile {
   std::vector<std::string> fields;
-  std::vector<std::string> types;  ///< PCD types ("F") / PLY types ("float", "double")
-  std::vector<int> sizes;          ///< bytes per field
+  std::vector<std::string> types;           ///< PCD types ("F") / PLY types ("float", "double")
+  std::vector<int> sizes;                   ///< bytes per field
   std::vector<std::vector<double>> points;  ///< points[i][field]
-  std::string viewpoint;           ///< PCD VIEWPOINT line (empty for PLY)
+  std::string viewpoint;                    ///< PCD VIEWPOINT line (empty for PLY)
 };
 
 /// Writes x y z [+ t] points. `double_xyz` stores x y z as float64.
 void WritePcd(const std::filesystem::path& path, const std::vector<Eigen::Vector3d>& xyz,
-              const std::vector<float>& t, bool double_xyz, const std::string& viewpoint = "0 0 0 1 0 0 0");
+              const std::vector<float>& t, bool double_xyz,
+              const std::string& viewpoint = "0 0 0 1 0 0 0");
 void WritePly(const std::filesystem::path& path, const std::vector<Eigen::Vector3d>& xyz,
               const std::vector<float>& t, bool double_xyz);
 /// Readers for the binary PCD / PLY this module writes (and for the common

@@ -5,13 +5,16 @@
 // indexed in sensors/<name>.csv (t_s, valid, flag, lit and valid pixels).
 //
 // Scenario block (under `sensors:`):
+// clang-format off
 //   nav_camera:
 //     type: camera
-//     camera: ../sensors/nav_camera.yaml   # camera YAML (sensors/camera.h), relative to the
-//     scenario phases: [braking, approach]          # default max_height_m: 8000 # frames only
-//     below this height above the terrain sun_azimuth_deg: 90                  # the scene's sun at
-//     the site sun_elevation_deg: 20 rate_hz: 0.5                         # overrides the camera
-//     YAML's rate
+//     camera: ../sensors/nav_camera.yaml   # camera YAML (sensors/camera.h), relative to the scenario
+//     phases: [braking, approach]          # default
+//     max_height_m: 8000                   # frames only below this height above the terrain
+//     sun_azimuth_deg: 90                  # the scene's sun at the site
+//     sun_elevation_deg: 20
+//     rate_hz: 0.5                         # overrides the camera YAML's rate
+// clang-format on
 // Pointing: the camera looks along the local vertical (nadir) at the
 // vehicle's position, image x East, turned by the camera's mounting rpy_deg
 // (the 3DOF truth attitude is a thrust direction, not a camera attitude).

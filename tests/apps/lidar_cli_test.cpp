@@ -23,7 +23,8 @@ std::filesystem::path WriteHoleyDem(const std::filesystem::path& dir) {
   const double a = Ellipsoid::Moon().a();
   for (int i = 0; i < g.rows; ++i) {
     for (int j = 0; j < g.cols; ++j) {
-      const double y = (g.lat_of_row(i) - lat0) * a, x = (g.lon_of_col(j) - lon0) * a * std::cos(lat0);
+      const double y = (g.lat_of_row(i) - lat0) * a,
+                   x = (g.lon_of_col(j) - lon0) * a * std::cos(lat0);
       r.at(i, j) = (x * x + y * y < 15.0 * 15.0) ? NAN : static_cast<float>(100.0 + 0.1 * x);
     }
   }
@@ -38,11 +39,13 @@ TEST(LidarCli, OfflineFrameOverADemWithAHole) {
   const auto dem = WriteHoleyDem(dir);
   const auto out = dir / "frame";
   const std::string sensor = (testing::SourceDir() / "data/sensors/flash_lidar.yaml").string();
-  const testing::CliResult r = testing::RunCli("lidar --dem " + dem.string() + " --pose \"0 0 180 0 0 0\" --sensor " +
-                                               sensor + " --seed 3 --out " + out.string());
+  const testing::CliResult r =
+      testing::RunCli("lidar --dem " + dem.string() + " --pose \"0 0 180 0 0 0\" --sensor " +
+                      sensor + " --seed 3 --out " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("cells with no data"), std::string::npos) << r.output;
-  for (const char* f : {"range.tif", "range_preview.png", "cloud_S.pcd", "cloud_M.pcd", "frame.json"}) {
+  for (const char* f :
+       {"range.tif", "range_preview.png", "cloud_S.pcd", "cloud_M.pcd", "frame.json"}) {
     EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
   }
   int rows = 0, cols = 0;
@@ -70,7 +73,8 @@ TEST(LidarCli, BadInputIsOneLineAndExitTwo) {
   const auto dir = testing::MakeTempDir("lidar_cli_bad");
   const auto dem = WriteHoleyDem(dir);
   auto run = [&](const std::string& pose) {
-    return testing::RunCli("--log-level off lidar --dem " + dem.string() + " --pose \"" + pose + "\" --sensor " +
+    return testing::RunCli("--log-level off lidar --dem " + dem.string() + " --pose \"" + pose +
+                           "\" --sensor " +
                            (testing::SourceDir() / "data/sensors/flash_lidar.yaml").string() +
                            " --out " + (dir / "f").string());
   };
@@ -90,9 +94,10 @@ TEST(LidarCli, BadInputIsOneLineAndExitTwo) {
 TEST(LidarCli, FramesAlongTheNominalScenario) {
   const auto dir = testing::MakeTempDir("lidar_cli_scenario");
   const testing::CliResult r = testing::RunCli(
-      "lidar --scenario " + (testing::SourceDir() / "data/scenarios/nominal_lsam_sensors.yaml").string() +
-      " --times 4790,4810 --sensor " + (testing::SourceDir() / "data/sensors/flash_lidar.yaml").string() +
-      " --out " + dir.string());
+      "lidar --scenario " +
+      (testing::SourceDir() / "data/scenarios/nominal_lsam_sensors.yaml").string() +
+      " --times 4790,4810 --sensor " +
+      (testing::SourceDir() / "data/sensors/flash_lidar.yaml").string() + " --out " + dir.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   for (int k = 0; k < 2; ++k) {
     const auto frame = dir / ("frame_000" + std::to_string(k));
@@ -104,7 +109,8 @@ TEST(LidarCli, FramesAlongTheNominalScenario) {
   // The run's own flash-LIDAR frames (the scenario enables them in approach).
   EXPECT_TRUE(std::filesystem::exists(dir / "run" / "sensors" / "hazard_lidar.csv"));
   EXPECT_TRUE(std::filesystem::exists(dir / "run" / "sensors" / "ndl.csv"));
-  EXPECT_TRUE(std::filesystem::exists(dir / "run" / "lidar" / "hazard_lidar" / "frame_0000" / "cloud_M.pcd"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "run" / "lidar" / "hazard_lidar" / "frame_0000" /
+                                      "cloud_M.pcd"));
 }
 
 }  // namespace

@@ -129,8 +129,8 @@ TEST(EmbreeScene, SphereFromHundredKilometresAndTenMetresHitsTheRightLayer) {
   for (int i = 0; i < 300; ++i) {
     Ray r;
     // Landing within 38 km of the site: inside the coarse layer (+-1.5 deg).
-    r.origin_M = L.ToM({rng.Uniform(-20000, 20000), rng.Uniform(-20000, 20000),
-                        rng.Uniform(10, 100000)});
+    r.origin_M =
+        L.ToM({rng.Uniform(-20000, 20000), rng.Uniform(-20000, 20000), rng.Uniform(10, 100000)});
     r.dir_M = RandomDownDir(L, &rng, 10 * kDeg);
     rays.push_back(r);
   }

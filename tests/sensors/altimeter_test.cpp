@@ -162,8 +162,7 @@ TEST(Altimeter, ConfigLoadsAndErrorsNameTheKey) {
   EXPECT_NE(error_of("rate_hz: -1\n").find("rate_hz"), std::string::npos);
   EXPECT_NE(error_of("noise_floor_sigma_m: -0.1\n").find("noise_floor_sigma_m"), std::string::npos);
   EXPECT_NE(error_of("min_range_m: 30000\n").find("min_range_m"), std::string::npos);
-  EXPECT_NE(error_of("pointing: sideways\n").find("alt.yaml:1: key 'pointing'"),
-            std::string::npos)
+  EXPECT_NE(error_of("pointing: sideways\n").find("alt.yaml:1: key 'pointing'"), std::string::npos)
       << error_of("pointing: sideways\n");
   EXPECT_NE(error_of("boresight_B: [0, 0, 0]\n").find("boresight_B"), std::string::npos);
 }

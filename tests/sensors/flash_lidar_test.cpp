@@ -43,7 +43,7 @@ TEST(FlashLidar, RangesAndCloudsMatchAFlatPlane) {
   }
   for (size_t k = 0; k < f.points_M.size(); ++k) {
     EXPECT_NEAR(p.n_M.dot(f.points_M[k] - p.q_M), 0.0, kRangeTol_m);  // on the plane
-    EXPECT_GT(f.points_S[k].z(), 0.0f);                              // boresight +z
+    EXPECT_GT(f.points_S[k].z(), 0.0f);                               // boresight +z
   }
   // Image x along East, y along South for the nadir pose: the last column is
   // east of the first, the last row south of the first.
@@ -65,7 +65,8 @@ TEST(FlashLidar, FootprintAveragingMatchesTheDivergenceOnATiltedPlane) {
   const FlashLidarFrame f = lidar.CalcFrameAt(X_MS, SimTime(), *p.scene);
   ASSERT_EQ(f.valid_count(), 1);
   // The mean over the sub-rays, each intersected with the plane in closed form.
-  const std::vector<Eigen::Vector3d> dirs = lidar.CalcSubRayDirections(lidar.CalcPixelDirection(0, 0));
+  const std::vector<Eigen::Vector3d> dirs =
+      lidar.CalcSubRayDirections(lidar.CalcPixelDirection(0, 0));
   double sum = 0, lo = 1e300, hi = -1e300;
   for (const Eigen::Vector3d& d : dirs) {
     const double r = p.plane->Range(X_MS.translation(), X_MS.linear() * d);
@@ -140,7 +141,7 @@ TEST(FlashLidar, MotionDuringTheFrameShowsAndTheMoonFixedCloudIsCompensated) {
   FlashLidar lidar(c, Rng(3));
   BodyMotion m;
   m.truth.p_MB_M = p.L.ToM({0, 0, 100});
-  m.truth.R_MB = p.L.R_ML();                      // +z_B up, boresight -z_B down
+  m.truth.R_MB = p.L.R_ML();                                 // +z_B up, boresight -z_B down
   m.truth.v_MB_M = p.L.R_ML() * Eigen::Vector3d(0, 0, -50);  // descending at 50 m/s
   const FlashLidarFrame moving = lidar.CalcFrame(m, *p.scene);
   BodyMotion still = m;
@@ -164,7 +165,7 @@ TEST(FlashLidar, MotionDuringTheFrameShowsAndTheMoonFixedCloudIsCompensated) {
   c.readout_time_s = 0.0;
   const std::vector<float> tau = FlashLidar(c, Rng(3)).CalcTimeOffsets();
   EXPECT_FLOAT_EQ(tau[0], 0.0f);
-  EXPECT_FLOAT_EQ(tau[15], 15.0f / 256 / 30);     // end of row 0
+  EXPECT_FLOAT_EQ(tau[15], 15.0f / 256 / 30);       // end of row 0
   EXPECT_FLOAT_EQ(tau[16 + 15], 16.0f / 256 / 30);  // row 1 starts at its east end
 }
 

@@ -44,7 +44,8 @@ TEST(DopplerLidar, NoiseFreeBeamsGiveTheVelocityAndRanges) {
   m.w_MB_M = p.L.R_ML() * Eigen::Vector3d(0, 0.02, 0.01);  // rotating: the lever arm adds velocity
   const DopplerLidarSample s = ndl.CalcSample(m, *p.scene);
   ASSERT_TRUE(s.velocity_valid);
-  const Eigen::Vector3d v_expect = m.truth.v_MB_M + m.w_MB_M.cross(m.truth.R_MB * c.mounting.p_BS_B);
+  const Eigen::Vector3d v_expect =
+      m.truth.v_MB_M + m.w_MB_M.cross(m.truth.R_MB * c.mounting.p_BS_B);
   EXPECT_TRUE(testing::CompareMatrices(s.measured_v_M, v_expect, 1e-9));
   EXPECT_TRUE(testing::CompareMatrices(s.truth_v_M, v_expect, 1e-12));
   // The sensor sits 1 m below B (p_BS_B z = -1, +z_B up): each beam 22.5 deg
@@ -89,10 +90,13 @@ TEST(DopplerLidar, NoiseBiasAndCovarianceAreConsistent) {
 TEST(DopplerLidar, BeamsMustSpanThreeDimensions) {
   const char* coplanar =
       "beams:\n  - {azimuth_deg: 0, off_boresight_deg: 20}\n"
-      "  - {azimuth_deg: 180, off_boresight_deg: 20}\n  - {azimuth_deg: 0, off_boresight_deg: 10}\n";
+      "  - {azimuth_deg: 180, off_boresight_deg: 20}\n  - {azimuth_deg: 0, off_boresight_deg: "
+      "10}\n";
   EXPECT_THROW(LoadDopplerLidarConfig(ConfigNode::LoadString(coplanar, "t.yaml")), ConfigError);
-  EXPECT_THROW(LoadDopplerLidarConfig(ConfigNode::LoadString("beams: []\n", "t.yaml")), ConfigError);
-  const DopplerLidarConfig c = LoadDopplerLidarConfigFile(testing::SourceDir() / "data/sensors/ndl.yaml");
+  EXPECT_THROW(LoadDopplerLidarConfig(ConfigNode::LoadString("beams: []\n", "t.yaml")),
+               ConfigError);
+  const DopplerLidarConfig c =
+      LoadDopplerLidarConfigFile(testing::SourceDir() / "data/sensors/ndl.yaml");
   EXPECT_EQ(c.beams_S.size(), 3u);
   EXPECT_NEAR(c.beams_S[1].z(), std::cos(22.5 * kDeg), 1e-12);
 }
@@ -116,7 +120,8 @@ TEST(LaserAltimeter, BeamsFromYamlRangeAFlatPlane) {
   EXPECT_THROW(LoadLaserAltimeterConfig(ConfigNode::LoadString(
                    "beams:\n  - {azimuth_deg: 0, off_boresight_deg: 95}\n", "t.yaml")),
                ConfigError);
-  EXPECT_THROW(LoadLaserAltimeterConfig(ConfigNode::LoadString("rate: 5\n", "t.yaml")), ConfigError);
+  EXPECT_THROW(LoadLaserAltimeterConfig(ConfigNode::LoadString("rate: 5\n", "t.yaml")),
+               ConfigError);
 }
 
 TEST(LaserAltimeter, NoiseAndBiasStatistics) {

@@ -31,8 +31,7 @@ std::set<std::string> SensorCsvs(const fs::path& run_dir) {
 // Runs `scenario`, then its resolved config, and compares the outputs.
 // `has_reference`: whether summary.json compares the run with reference values
 // (only scenarios with a `reference:` block do).
-void ExpectReplayIsExact(const std::string& scenario, const std::string& name,
-                         bool has_reference) {
+void ExpectReplayIsExact(const std::string& scenario, const std::string& name, bool has_reference) {
   const fs::path dir = testing::MakeTempDir("replay_" + name);
   const fs::path first = dir / "first", second = dir / "second";
   const testing::CliResult a =
@@ -68,7 +67,9 @@ std::string Shipped(const std::string& file) {
   return (testing::SourceDir() / "data/scenarios" / file).string();
 }
 
-TEST(Replay, NominalLsam) { ExpectReplayIsExact(Shipped("nominal_lsam.yaml"), "nominal_lsam", true); }
+TEST(Replay, NominalLsam) {
+  ExpectReplayIsExact(Shipped("nominal_lsam.yaml"), "nominal_lsam", true);
+}
 
 TEST(Replay, NominalRobotic) {
   ExpectReplayIsExact(Shipped("nominal_robotic.yaml"), "nominal_robotic", false);
