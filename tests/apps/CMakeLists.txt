@@ -8,7 +8,8 @@ trnsim_add_test(terrain_cli SOURCES terrain_cli_test.cpp LIBS trnsim::env nlohma
 # --- render (camera area) ---
 trnsim_add_test(render_cli SOURCES render_cli_test.cpp LIBS trnsim::render trnsim::env nlohmann_json::nlohmann_json)
 # --- lidar (lidar area) ---
-trnsim_add_test(lidar_cli SOURCES lidar_cli_test.cpp LIBS trnsim::sensors trnsim::env nlohmann_json::nlohmann_json)
+trnsim_add_test(lidar_cli SOURCES lidar_cli_test.cpp LIBS trnsim::sensors trnsim::env nlohmann_json::nlohmann_json
+  LABELS e2e)
 # --- render on the README's example site and along a scenario (slow) ---
 trnsim_add_test(render_site_cli SOURCES render_site_cli_test.cpp LIBS trnsim::core
   nlohmann_json::nlohmann_json LABELS e2e)

@@ -114,5 +114,37 @@ TEST(Config, PathsResolveRelativeToFile) {
   EXPECT_EQ(p, (dir / "../data/x.tif").lexically_normal());
 }
 
+TEST(Config, RelativeBaseFolderGivesAbsolutePaths) {
+  const ConfigNode n = ConfigNode::LoadString("dem: x.tif\n", "s.yaml", "some/folder");
+  std::filesystem::path p;
+  n.ReadPath("dem", &p);
+  EXPECT_TRUE(p.is_absolute()) << p;
+  EXPECT_EQ(p, std::filesystem::absolute("some/folder/x.tif").lexically_normal());
+}
+
+TEST(Config, FailWithADottedKeyNamesTheNestedKeysLine) {
+  const ConfigNode n =
+      ConfigNode::LoadString("name: cam\nmesh:\n  tile_quads: 48\n  half_width_m: 9\n", "c.yaml");
+  try {
+    n.Fail("mesh.half_width_m", "too wide");
+    ADD_FAILURE() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.line(), 4);
+    EXPECT_EQ(e.key(), "mesh.half_width_m");
+    EXPECT_EQ(e.message(), "too wide");
+    EXPECT_EQ(std::string(e.what()), "c.yaml:4: key 'mesh.half_width_m': too wide");
+  }
+}
+
+TEST(Config, DumpResolvingFilePathsMakesExistingFilesAbsolute) {
+  const auto dir = testing::MakeTempDir("config_dump_paths");
+  { std::ofstream(dir / "lidar.yaml") << "rate_hz: 1\n"; }
+  const ConfigNode n = ConfigNode::LoadString(
+      "lidar: {type: flash_lidar, sensor: lidar.yaml, pointing: nadir}\n", "s.yaml", dir);
+  const std::string text = n.DumpResolvingFilePaths();
+  EXPECT_NE(text.find((dir / "lidar.yaml").lexically_normal().string()), std::string::npos) << text;
+  EXPECT_NE(text.find("pointing: nadir"), std::string::npos) << text;
+}
+
 }  // namespace
 }  // namespace trnsim

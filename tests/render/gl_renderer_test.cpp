@@ -287,11 +287,17 @@ TEST(GlRenderer, RejectsMeshOverGpuMemoryBudget) {
   HillsScene& s = Hills();
   GlRendererConfig c;
   c.gpu_memory_budget_mb = 1.0;
-  EXPECT_THROW(MakeGlRenderer(s.mesh, nullptr, c), DataError);
+  try {
+    (void)MakeGlRenderer(s.mesh, nullptr, c);
+    ADD_FAILURE() << "expected a ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key(), "gpu_memory_budget_mb");  // re-thrown at the camera file's line by callers
+  }
+  // The mesh budget counts the tiles inside the terrain (the mesh is clipped to it).
   TerrainMeshConfig mc;
-  mc.half_width_m = 20000.0;
+  mc.half_width_m = 300.0;
   mc.finest_spacing_m = 1.0;
-  mc.gpu_memory_budget_mb = 512.0;
+  mc.gpu_memory_budget_mb = 1.0;
   try {
     TerrainMesh::Build(s.terrain, Site(), mc);
     FAIL() << "expected a DataError";
