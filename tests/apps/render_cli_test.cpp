@@ -88,5 +88,19 @@ TEST(RenderCli, BadInputIsOneLineAndExitTwo) {
   EXPECT_FALSE(std::filesystem::exists(dir / "o" / "image.tif"));
 }
 
+TEST(RenderCli, RendererConfigErrorsNameTheCameraFileLineAndKey) {
+  // The mesh fits 4 MiB but the mesh plus the 2048^2 shadow map do not: the
+  // renderer's error names the camera file, the key's line and the key.
+  const auto dir = testing::MakeTempDir("render_cli_budget");
+  const auto dem = WriteTestDem(dir);
+  WriteCamera(dir / "budget.yaml", "gpu_memory_budget_mb: 4\n");
+  const testing::CliResult r =
+      testing::RunCli("render --dem " + dem.string() + " --out " + (dir / "o").string() +
+                      " --pose \"0 0 200 0 0 0\" --camera " + (dir / "budget.yaml").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("budget.yaml:6: key 'gpu_memory_budget_mb'"), std::string::npos)
+      << r.output;
+}
+
 }  // namespace
 }  // namespace trnsim
