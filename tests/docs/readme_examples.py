@@ -23,6 +23,7 @@ import argparse
 import json
 import os
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -136,7 +137,11 @@ def main():
     if ran + checked == 0:
         print("no ```sh block found", file=sys.stderr)
         return 1
-    return 1 if failures else 0
+    if failures:
+        print(f"outputs kept in {work}", file=sys.stderr)
+        return 1
+    shutil.rmtree(root, ignore_errors=True)
+    return 0
 
 
 if __name__ == "__main__":
