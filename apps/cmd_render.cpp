@@ -5,7 +5,7 @@
 //                 --camera data/sensors/nav_camera.yaml [--sun-az DEG --sun-el DEG]
 //                 [--seed N] [--time-s T] [--renderer egl|raycast|auto] --out DIR
 //   trnsim render --scenario S.yaml --times T1,T2,... [--camera CAM.yaml]
-//                 [--renderer egl|raycast|auto] --out DIR
+//                 [--sun-az DEG --sun-el DEG] [--seed N] [--renderer egl|raycast|auto] --out DIR
 //
 // --renderer overrides the camera YAML's `renderer`. raycast renders through
 // an Embree scene of the terrain (the DEM at its native posts, or the
@@ -26,6 +26,7 @@
 
 #include "apps/cli_util.h"
 #include "apps/commands.h"
+#include "core/config.h"
 #include "core/errors.h"
 #include "core/frames.h"
 #include "core/log.h"
@@ -73,10 +74,11 @@ CameraBackendChoice ChooseRenderBackend(const std::string& flag, CameraConfig* c
 }
 
 // The renderer of `choice`; `scene` receives the Embree scene of `terrain`
-// (built here, it must outlive the renderer) for the raycast backend.
+// (built here, it must outlive the renderer) for the raycast backend. A
+// renderer ConfigError is re-thrown at the camera file's key and line.
 std::unique_ptr<SceneRenderer> MakeRenderer(const CameraConfig& cfg,
                                             const CameraBackendChoice& choice,
-                                            const std::string& camera_path,
+                                            const ConfigNode& camera_node,
                                             const TerrainSource& terrain, const LandingFrame& L,
                                             std::unique_ptr<EmbreeScene>* scene) {
   if (choice.backend == CameraBackend::kRayCast) {
@@ -85,8 +87,15 @@ std::unique_ptr<SceneRenderer> MakeRenderer(const CameraConfig& cfg,
   }
   try {
     return MakeCameraRenderer(cfg, choice, terrain, L, nullptr, scene->get());
-  } catch (const std::invalid_argument& e) {
-    throw ConfigError(camera_path, 0, "mesh", e.what());
+  } catch (const ConfigError& e) {
+    if (!e.file().empty()) throw;
+    camera_node.Fail(e.key(), e.message());  // the camera file's key and line
+  }
+}
+
+void CheckSunElevation(double sun_el_deg) {
+  if (!(sun_el_deg >= -90 && sun_el_deg <= 90)) {
+    throw ConfigError("--sun-el", 0, "sun-el", "must be in [-90, 90] deg");
   }
 }
 
@@ -94,7 +103,8 @@ void RenderSingle(const RenderArgs& a) {
   if (a.pose.empty()) throw UsageError("--pose \"x y z roll pitch yaw\" is required with --dem");
   if (a.out.empty()) throw UsageError("--out DIR is required");
   const Pose X_LC = ParseViewPose(a.pose);
-  CameraConfig cfg = LoadCameraConfigFile(a.camera);
+  const ConfigNode camera_node = ConfigNode::LoadFile(a.camera);
+  CameraConfig cfg = LoadCameraConfig(camera_node);
   std::unique_ptr<RasterTerrain> dem = LoadDem(a.dem);
   const LandingFrame L = ResolveSite(*dem, a.dem, a.site);
   const double lat = L.lat_rad(), lon = L.lon_rad();
@@ -108,9 +118,7 @@ void RenderSingle(const RenderArgs& a) {
     throw ConfigError("--pose", 0, "pose",
                       fmt::format("the camera is {:.2f} m below the terrain", -h));
   }
-  if (a.sun_el_deg < -90 || a.sun_el_deg > 90) {
-    throw ConfigError("--sun-el", 0, "sun-el", "must be in [-90, 90] deg");
-  }
+  CheckSunElevation(a.sun_el_deg);
   const Eigen::Vector3d to_sun_M =
       CalcSunDirectionFromAzEl(L, a.sun_az_deg * kDegToRad, a.sun_el_deg * kDegToRad);
 
@@ -120,7 +128,8 @@ void RenderSingle(const RenderArgs& a) {
       dem->description(), dem->resolution_m(), lat * kRadToDeg, lon * kRadToDeg, h);
   const CameraBackendChoice choice = ChooseRenderBackend(a.renderer, &cfg);
   std::unique_ptr<EmbreeScene> scene;
-  const Camera camera(cfg, MakeRenderer(cfg, choice, a.camera, *dem, L, &scene), *dem, L, choice);
+  const Camera camera(cfg, MakeRenderer(cfg, choice, camera_node, *dem, L, &scene), *dem, L,
+                      choice);
   Rng rng = RngStreams(a.seed, 0).Stream(cfg.name);
   const CameraFrame f = camera.CalcFrame(X_MC, to_sun_M, SimTime::FromSeconds(a.time_s), &rng);
   if (!f.valid) {
@@ -157,25 +166,31 @@ std::vector<TrajectoryRow> ReadTrajectory(const std::filesystem::path& path) {
   };
   const size_t it = col("t_s"), ie = col("east_m"), in_ = col("north_m"), iu = col("up_m");
   std::vector<TrajectoryRow> rows;
+  int line_no = 1;
   while (std::getline(in, line)) {
+    ++line_no;
     std::vector<std::string> f;
     std::stringstream ls(line);
     std::string c;
     while (std::getline(ls, c, ',')) f.push_back(c);
     if (f.size() < cols.size()) continue;
-    rows.push_back({std::stod(f[it]), {std::stod(f[ie]), std::stod(f[in_]), std::stod(f[iu])}});
+    auto num = [&](size_t i) { return ParseCsvNumber(path, line_no, cols[i], f[i]); };
+    rows.push_back({num(it), {num(ie), num(in_), num(iu)}});
   }
   if (rows.size() < 2) throw DataError(path, "fewer than two trajectory rows");
   return rows;
 }
 
-void RenderAlongScenario(const std::string& scenario_path, const std::string& times_text,
-                         const std::string& camera_path, const std::string& renderer_flag,
-                         const std::string& out, uint64_t seed) {
-  if (times_text.empty()) throw UsageError("--times T1,T2,... is required with --scenario");
-  const std::vector<double> times = ParseNumbers(times_text, "--times", 0);
+void RenderAlongScenario(const RenderArgs& args) {
+  const std::string& scenario_path = args.scenario;
+  const std::string& camera_path = args.camera;
+  const std::string& out = args.out;
+  if (args.times.empty()) throw UsageError("--times T1,T2,... is required with --scenario");
+  const std::vector<double> times = ParseNumbers(args.times, "--times", 0);
+  CheckSunElevation(args.sun_el_deg);
   const ScenarioConfig scenario = LoadScenarioFile(scenario_path);
-  CameraConfig cfg = LoadCameraConfigFile(camera_path);
+  const ConfigNode camera_node = ConfigNode::LoadFile(camera_path);
+  CameraConfig cfg = LoadCameraConfig(camera_node);
   const std::filesystem::path dir(out);
   // The trajectory: fly the scenario (its run folder goes to DIR/run).
   spdlog::info("render: flying {} for its trajectory (into {})", scenario_path,
@@ -184,11 +199,14 @@ void RenderAlongScenario(const std::string& scenario_path, const std::string& ti
   const std::vector<TrajectoryRow> traj = ReadTrajectory(dir / "run" / "trajectory.csv");
   const std::unique_ptr<TerrainStack> terrain = MakeTerrainStack(scenario.terrain);
   const LandingFrame L(scenario.site_lat_rad, scenario.site_lon_rad);
-  const CameraBackendChoice choice = ChooseRenderBackend(renderer_flag, &cfg);
+  const CameraBackendChoice choice = ChooseRenderBackend(args.renderer, &cfg);
   std::unique_ptr<EmbreeScene> scene;
-  const Camera camera(cfg, MakeRenderer(cfg, choice, camera_path, *terrain, L, &scene), *terrain, L,
+  const Camera camera(cfg, MakeRenderer(cfg, choice, camera_node, *terrain, L, &scene), *terrain, L,
                       choice);
-  const RngStreams streams(seed, scenario.run_index);
+  const RngStreams streams(args.seed, scenario.run_index);
+  // The sun of --sun-az/--sun-el, fixed in L for every frame (written to each frame.json).
+  const Eigen::Vector3d to_sun_M =
+      CalcSunDirectionFromAzEl(L, args.sun_az_deg * kDegToRad, args.sun_el_deg * kDegToRad);
   int written = 0;
   for (size_t k = 0; k < times.size(); ++k) {
     const double t = times[k];
@@ -203,8 +221,6 @@ void RenderAlongScenario(const std::string& scenario_path, const std::string& ti
     // Nadir view at the vehicle, turned by the camera's mounting angles.
     const Eigen::Vector3d& rpy = cfg.mounting.rpy_rad;
     const Pose X_MC = L.X_ML() * MakeViewPoseInL(p_L, rpy[0], rpy[1], rpy[2]);
-    const Eigen::Vector3d to_sun_M =
-        CalcSunDirectionFromAzEl(L, 90.0 * kDegToRad, 20.0 * kDegToRad);
     Rng rng = streams.Stream(fmt::format("{}_{}", cfg.name, k));
     const CameraFrame f = camera.CalcFrame(X_MC, to_sun_M, SimTime::FromSeconds(t), &rng);
     const CameraFramePaths paths = SequenceFramePaths(dir, cfg.name, static_cast<int>(k), f.bits);
@@ -227,12 +243,11 @@ void RenderAlongScenario(const std::string& scenario_path, const std::string& ti
 
 }  // namespace
 
-void AddRenderCommand(CLI::App& app) {
+void AddRenderCommand(CliCommand& app) {
   auto args = std::make_shared<RenderArgs>();
-  CLI::App* cmd = app.add_subcommand(
+  CliCommand* cmd = app.add_subcommand(
       "render", "Render camera frames (EGL or ray cast) of a DEM from a pose, or along a scenario");
-  cmd->add_option("--dem", args->dem, "DEM (GeoTIFF, PDS, ISIS3) to render")
-      ->check(CLI::ExistingFile);
+  cmd->add_option("--dem", args->dem, "DEM (GeoTIFF, PDS, ISIS3) to render")->check_existing_file();
   cmd->add_option("--site", args->site, "Landing-frame origin LAT,LON [deg] (default: DEM centre)");
   cmd->add_option(
       "--pose", args->pose,
@@ -245,17 +260,16 @@ void AddRenderCommand(CLI::App& app) {
   cmd->add_option("--seed", args->seed, "Noise seed")->capture_default_str();
   cmd->add_option("--time-s", args->time_s, "Time stamp of the frame [s]")->capture_default_str();
   cmd->add_option("--scenario", args->scenario, "Scenario YAML (batch along its trajectory)")
-      ->check(CLI::ExistingFile);
+      ->check_existing_file();
   cmd->add_option("--times", args->times, "Frame times [s since the epoch], comma separated");
   cmd->add_option("--renderer", args->renderer,
                   "Camera backend: egl, raycast or auto (default: the camera YAML's renderer)")
-      ->check(CLI::IsMember({"egl", "raycast", "auto"}));
+      ->check_member({"egl", "raycast", "auto"});
   cmd->add_option("--out", args->out, "Output folder")->required();
   cmd->callback([args] {
     if (!args->scenario.empty()) {
       if (!args->dem.empty()) throw UsageError("give either --dem or --scenario, not both");
-      RenderAlongScenario(args->scenario, args->times, args->camera, args->renderer, args->out,
-                          args->seed);
+      RenderAlongScenario(*args);
       return;
     }
     if (args->dem.empty())

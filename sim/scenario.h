@@ -6,17 +6,27 @@
 //   name: nominal_lsam
 //   seed: 1                      # RNG streams (core/rng.h)
 //   nav: {mode: perfect}         # the flight software's navigation source (nav/nav_source.h)
-//   onboard_map: {spacing_m: 60, bias_sigma_m: 0, noise_sigma_m: 0}   # env/onboard_map.h; or {dem:
-//   PATH} divert: {at_height_m: 500, site_en_m: [0, 100]}   # optional scripted divert
-//   (sim/flight.h) vehicle: ../vehicles/lsam.yaml site: {lat_deg: 0.0, lon_deg: 23.5} gravity:
-//   {model: builtin, degree: -1, targeting_degree: 8}   # point-mass | builtin | PATH.cof terrain:
-//   {...}               # env/terrain_stack.h; procedural layers default to the site orbit:
-//   {altitude_m: 100000, initial_phase_deg: 240} deorbit: {burn: impulsive, delta_v_mps: 18} # or
-//   burn: finite pdi: {altitude_m: 19300} guidance: {...}              #
-//   guidance/descent_guidance.h targeting: {...}             # sim/targeter.h sensors: {altimeter:
-//   {rate_hz: 5}, velocimeter: {rate_hz: 5}} output: {rate_hz: 1, terrain_map_half_width_m: 15000,
-//   terrain_map_points: 121} limits: {max_flight_time_s: 30000, max_touchdown_vertical_speed_mps:
-//   3, ...}
+//   onboard_map: {spacing_m: 60, noise_sigma_m: 0}   # env/onboard_map.h; or {dem: PATH}
+//   divert: {at_height_m: 500, site_en_m: [0, 100]}   # optional (sim/flight.h)
+//   vehicle: ../vehicles/lsam.yaml
+//   site: {lat_deg: 0.0, lon_deg: 23.5}
+//   gravity: {model: builtin, degree: -1, targeting_degree: 8}   # point-mass | builtin | PATH.cof
+//   terrain: {...}               # env/terrain_stack.h; procedural layers default to the site
+//   orbit: {altitude_m: 100000, initial_phase_deg: 240}
+//   deorbit: {burn: impulsive, delta_v_mps: 18}                   # or burn: finite
+//   pdi: {altitude_m: 19300}
+//   guidance: {...}              # guidance/descent_guidance.h
+//   targeting: {...}             # sim/targeter.h
+//   sensors: {altimeter: {rate_hz: 5}, velocimeter: {rate_hz: 5}}
+//   output: {rate_hz: 1, terrain_map_half_width_m: 15000, terrain_map_points: 121}
+//   limits: {max_flight_time_s: 30000, max_touchdown_vertical_speed_mps: 3, ...}
+//   reference: {landed_mass_kg: 27155, descent_propellant_kg: 15129}   # optional
+//
+// `reference:` holds the numbers a run is compared with (REFERENCE.md for the
+// LSAM); summary.json carries a `reference` block only when the scenario has one.
+// FormatResolvedScenario writes every value back (defaults included, file
+// paths absolute, angles as the exact degrees read), so that
+// `trnsim run DIR/config.resolved.yaml` replays the run byte for byte.
 
 #include <filesystem>
 #include <optional>
@@ -44,6 +54,12 @@ struct OutputConfig {
   int terrain_map_points = 121;
 };
 
+/// Reference values a run is compared with (summary.json "reference").
+struct ReferenceValues {
+  std::optional<double> landed_mass_kg;
+  std::optional<double> descent_propellant_kg;
+};
+
 struct ScenarioConfig {
   std::string name = "scenario";
   std::string source;  ///< file name (or "<embedded nominal>")
@@ -65,6 +81,7 @@ struct ScenarioConfig {
   double deorbit_delta_v_mps = 18.0;
   std::optional<ConfigNode> sensors;  ///< the `sensors:` mapping (built by the registry)
   OutputConfig output;
+  std::optional<ReferenceValues> reference;  ///< absent: no comparison in summary.json
 };
 
 /// Loads and validates a scenario (throws ConfigError / DataError).

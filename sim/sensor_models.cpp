@@ -4,6 +4,7 @@
 #include <cmath>
 #include <memory>
 #include <optional>
+#include <type_traits>
 
 #include "sensors/altimeter.h"
 #include "sensors/sensor_log.h"
@@ -28,7 +29,7 @@ bool IsDescentPhase(FlightPhase p) {
 // Beam direction in M of the altimeter (the local down at the vehicle, or the
 // body-fixed boresight on the attitude).
 Eigen::Vector3d AltimeterBeamM(const AltimeterConfig& c, const KinematicState& truth) {
-  if (c.pointing == "body") return (truth.R_MB * c.boresight_B).normalized();
+  if (c.pointing == AltimeterPointing::kBody) return (truth.R_MB * c.boresight_B).normalized();
   const Geodetic g = Ellipsoid::Moon().CalcGeodetic(truth.p_MB_M);
   return -Ellipsoid::Moon().CalcRotationEnu(g.lat_rad, g.lon_rad).col(2);
 }
@@ -83,7 +84,12 @@ class LoggedSensorModel final : public ScheduledModel {
                                   const TruthExtras& /*extras*/, const ModelContext& ctx) override {
     KinematicState s = truth;
     s.t = t;
-    const Sample sample = sensor_.CalcSample(s, *ctx.ray_caster, *ctx.terrain);
+    Sample sample;
+    if constexpr (std::is_same_v<Sensor, Velocimeter>) {
+      sample = sensor_.CalcSample(s, *ctx.terrain);  // no beam: no ray caster
+    } else {
+      sample = sensor_.CalcSample(s, *ctx.ray_caster, *ctx.terrain);
+    }
     ++samples_;
     if (log_) log_->Append(sample);
     return {ToMeasurement(name_, sensor_, sample, s)};
