@@ -7,6 +7,7 @@ add_executable(trnsim
   cmd_report.cpp
   cmd_lidar.cpp
   cmd_render.cpp
+  cmd_mc.cpp
 )
 target_include_directories(trnsim PRIVATE ${TRNSIM_SOURCE_ROOT})
 target_link_libraries(trnsim PRIVATE trnsim::core trnsim::env CLI11::CLI11 nlohmann_json::nlohmann_json)
@@ -26,3 +27,9 @@ target_link_libraries(trnsim PRIVATE trnsim::sim)
 
 # --- render (camera area): trnsim render links the camera, renderer and simulator ---
 target_link_libraries(trnsim PRIVATE trnsim::sensors trnsim::render trnsim::sim fmt::fmt)
+
+# --- montecarlo: trnsim mc, its plots by an embedded matplotlib script ---
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/mc_plots.py TRNSIM_MC_SCRIPT)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS mc_plots.py)
+configure_file(mc_script.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/apps/mc_script.h @ONLY)
+target_link_libraries(trnsim PRIVATE trnsim::montecarlo)

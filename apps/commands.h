@@ -13,6 +13,7 @@ void AddRunCommand(CLI::App& app);
 void AddReportCommand(CLI::App& app);
 void AddLidarCommand(CLI::App& app);
 void AddRenderCommand(CLI::App& app);
+void AddMcCommand(CLI::App& app);
 
 /// Thrown by a command for a usage error found after parsing (exit code 2).
 struct UsageError : std::runtime_error {

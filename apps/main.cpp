@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   trnsim::apps::AddReportCommand(app);
   trnsim::apps::AddLidarCommand(app);
   trnsim::apps::AddRenderCommand(app);
+  trnsim::apps::AddMcCommand(app);
 
   try {
     app.parse(argc, argv);

@@ -10,6 +10,7 @@
 #include <cstring>
 #include <vector>
 
+#include "apps/mc_script.h"      // generated: kMcPlotsScript
 #include "apps/report_script.h"  // generated: kReportPlotsScript
 #include "core/errors.h"
 #include "core/log.h"
@@ -89,6 +90,33 @@ void WriteReport(const std::filesystem::path& run_dir) {
                         "TRNSIM_PLOT_PYTHON");
     default:
       throw ReportError("the plot script failed with exit code " + std::to_string(code));
+  }
+}
+
+void WriteCampaignPlots(const std::filesystem::path& campaign_dir) {
+  if (!std::filesystem::exists(campaign_dir / "runs.csv")) {
+    throw DataError(campaign_dir, "no runs.csv here (expected an aggregated trnsim mc folder)");
+  }
+  static std::atomic<int> counter{0};
+  TempFile script{
+      std::filesystem::temp_directory_path() /
+      ("trnsim_mc_plots_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".py")};
+  WriteFileAtomically(script.path, kMcPlotsScript);
+  const std::string python = PlotPython();
+  const int code = RunProcess({python, script.path.string(), campaign_dir.string()});
+  switch (code) {
+    case 0:
+      spdlog::info("mc: plots written to {}", (campaign_dir / "plots").string());
+      return;
+    case 2:
+      throw DataError(campaign_dir, "malformed campaign folder (see the message above)");
+    case 3:
+    case 127:
+      throw ReportError("the plot interpreter '" + python +
+                        "' lacks numpy/matplotlib; install python3-matplotlib or set "
+                        "TRNSIM_PLOT_PYTHON");
+    default:
+      throw ReportError("the campaign plot script failed with exit code " + std::to_string(code));
   }
 }
 

@@ -26,4 +26,9 @@ std::string PlotPython();
 /// matplotlib is missing or the script fails otherwise.
 void WriteReport(const std::filesystem::path& run_dir);
 
+/// Writes CAMPAIGN_DIR/plots/{landing_dispersion,landing_error,propellant,
+/// touchdown_speeds,nees}.png from runs.csv and mc_summary.json (the embedded
+/// apps/mc_plots.py). Throws like WriteReport.
+void WriteCampaignPlots(const std::filesystem::path& campaign_dir);
+
 }  // namespace trnsim::apps

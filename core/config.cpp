@@ -317,6 +317,131 @@ const std::filesystem::path& ConfigNode::base_dir() const { return impl_->base_d
 const std::string& ConfigNode::path() const { return impl_->path; }
 int ConfigNode::line() const { return LineOf(impl_->node); }
 
+ConfigNode ConfigNode::DeepCopy() const {
+  auto impl = std::make_unique<Impl>();
+  impl->node = YAML::Clone(impl_->node);
+  impl->file = impl_->file;
+  impl->base_dir = impl_->base_dir;
+  impl->path = impl_->path;
+  return ConfigNode(std::move(impl));
+}
+
+bool ConfigNode::HasMap(std::string_view key) const {
+  return Has(key) && impl_->node[std::string(key)].IsMap();
+}
+
+namespace {
+std::vector<std::string> SplitPath(std::string_view dotted) {
+  std::vector<std::string> parts;
+  size_t start = 0;
+  while (start <= dotted.size()) {
+    const size_t dot = dotted.find('.', start);
+    const size_t end = dot == std::string_view::npos ? dotted.size() : dot;
+    parts.emplace_back(dotted.substr(start, end - start));
+    if (dot == std::string_view::npos) break;
+    start = dot + 1;
+  }
+  return parts;
+}
+
+bool ParseIndex(const std::string& s, size_t* out) {
+  if (s.empty() || s.size() > 9) return false;
+  for (char c : s) {
+    if (c < '0' || c > '9') return false;
+  }
+  *out = static_cast<size_t>(std::stoul(s));
+  return true;
+}
+
+// The child of a mapping or list by one path component (undefined when absent).
+YAML::Node Step(const YAML::Node& n, const std::string& part) {
+  if (n.IsMap()) {
+    for (auto it = n.begin(); it != n.end(); ++it) {
+      if (it->first.Scalar() == part) return it->second;
+    }
+    return YAML::Node(YAML::NodeType::Undefined);
+  }
+  size_t index = 0;
+  if (n.IsSequence() && ParseIndex(part, &index) && index < n.size()) return n[index];
+  return YAML::Node(YAML::NodeType::Undefined);
+}
+
+bool IsYamlPath(const std::string& s) {
+  const auto ends = [&](const char* suffix) {
+    const std::string x(suffix);
+    return s.size() > x.size() && s.compare(s.size() - x.size(), x.size(), x) == 0;
+  };
+  return ends(".yaml") || ends(".yml");
+}
+}  // namespace
+
+bool ConfigNode::FindScalar(std::string_view dotted_path, std::string* out) const {
+  YAML::Node n = impl_->node;
+  for (const std::string& part : SplitPath(dotted_path)) {
+    n.reset(Step(n, part));  // rebind (operator= would overwrite the tree)
+    if (!n.IsDefined()) return false;
+  }
+  if (!n.IsScalar()) return false;
+  *out = n.Scalar();
+  return true;
+}
+
+std::string ConfigNode::SetScalar(std::string_view dotted_path, const std::string& text,
+                                  std::string_view error_key) {
+  const std::vector<std::string> parts = SplitPath(dotted_path);
+  YAML::Node n = impl_->node;
+  const auto fail = [&](const std::string& why) {
+    throw ConfigError(impl_->file, 0, std::string(error_key), why);
+  };
+  for (size_t k = 0; k + 1 < parts.size(); ++k) {
+    YAML::Node child = Step(n, parts[k]);
+    if (!child.IsDefined() || child.IsNull()) {
+      fail("no parameter '" + std::string(dotted_path) + "' in the scenario ('" + parts[k] +
+           "' is absent)");
+    }
+    if (child.IsScalar() && IsYamlPath(child.Scalar())) {
+      std::filesystem::path p(child.Scalar());
+      if (!p.is_absolute()) p = (impl_->base_dir / p).lexically_normal();
+      YAML::Node loaded;
+      try {
+        loaded = YAML::LoadFile(p.string());
+      } catch (const YAML::Exception& e) {
+        fail("cannot read " + p.string() + " to set '" + std::string(dotted_path) + "': " + e.msg);
+      }
+      if (!loaded.IsMap()) fail(p.string() + " does not hold a mapping");
+      if (n.IsMap()) {
+        n[parts[k]] = loaded;
+      } else {
+        n[std::stoul(parts[k])] = loaded;
+      }
+      child.reset(loaded);
+    }
+    if (!child.IsMap() && !child.IsSequence()) {
+      fail("no parameter '" + std::string(dotted_path) + "' in the scenario ('" + parts[k] +
+           "' holds a value, not a mapping)");
+    }
+    n.reset(child);  // rebind (operator= would overwrite the tree)
+  }
+  const std::string& last = parts.back();
+  size_t index = 0;
+  if (n.IsMap()) {
+    const YAML::Node existing = Step(n, last);
+    if (existing.IsDefined() && !existing.IsNull() && !existing.IsScalar()) {
+      fail("'" + std::string(dotted_path) + "' holds " + Describe(existing) + ", not a value");
+    }
+    std::string previous = existing.IsScalar() ? existing.Scalar() : std::string();
+    n[last] = text;
+    return previous;
+  }
+  if (n.IsSequence() && ParseIndex(last, &index) && index < n.size() && n[index].IsScalar()) {
+    std::string previous = n[index].Scalar();
+    n[index] = text;
+    return previous;
+  }
+  fail("no parameter '" + std::string(dotted_path) + "' in the scenario");
+  return {};
+}
+
 std::string ConfigNode::Dump() const {
   YAML::Emitter out;
   out << impl_->node;

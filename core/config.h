@@ -109,6 +109,25 @@ class ConfigNode {
   /// The YAML text of this node (for writing resolved configs).
   std::string Dump() const;
 
+  /// A deep copy of this node's tree with no keys marked read (edits of the
+  /// copy leave this node unchanged).
+  ConfigNode DeepCopy() const;
+  /// True when `key` holds a mapping (false when absent or of another type).
+  bool HasMap(std::string_view key) const;
+  /// The scalar text at a dotted path ("vehicle.mass_kg",
+  /// "terrain.layers.0.procedural.seed": integer components index lists), or
+  /// false when the path does not lead to a scalar.
+  bool FindScalar(std::string_view dotted_path, std::string* out) const;
+  /// Sets the scalar at a dotted path. Every component but the last must
+  /// exist; the last may be new in an existing mapping (the loader then
+  /// decides whether it knows it). A component that holds the path of a YAML
+  /// file ("vehicle: ../vehicles/lsam.yaml") with more components after it is
+  /// replaced by that file's mapping, so that keys inside it can be set (the
+  /// loaders accept the mapping inline). Throws ConfigError naming `error_key`
+  /// when the path does not exist. Returns the previous value ("" when new).
+  std::string SetScalar(std::string_view dotted_path, const std::string& text,
+                        std::string_view error_key);
+
  private:
   struct Impl;
   explicit ConfigNode(std::unique_ptr<Impl> impl);

@@ -143,10 +143,15 @@ void RegisterCameraModel(ScheduledModelRegistry* registry) {
                      [](const std::string& name, const ConfigNode& cfg,
                         const ModelBuildContext& ctx) -> std::unique_ptr<ScheduledModel> {
                        cfg.MarkUsed("type");
-                       std::filesystem::path camera_path;
                        cfg.Require("camera");
-                       cfg.ReadPath("camera", &camera_path);
-                       CameraConfig camera = LoadCameraConfigFile(camera_path);
+                       CameraConfig camera;
+                       if (cfg.HasMap("camera")) {  // inline (Monte Carlo dispersions)
+                         camera = LoadCameraConfig(cfg.Child("camera"));
+                       } else {
+                         std::filesystem::path camera_path;
+                         cfg.ReadPath("camera", &camera_path);
+                         camera = LoadCameraConfigFile(camera_path);
+                       }
                        if (cfg.Has("rate_hz")) {
                          cfg.Read("rate_hz", &camera.rate_hz);
                          cfg.CheckRange("rate_hz", camera.rate_hz, 0.0, 1000.0, true);

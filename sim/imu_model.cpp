@@ -89,7 +89,9 @@ void RegisterImuModel(ScheduledModelRegistry* registry) {
                         const ModelBuildContext& ctx) -> std::unique_ptr<ScheduledModel> {
                        cfg.MarkUsed("type");
                        ImuConfig c;
-                       if (cfg.Has("sensor")) {
+                       if (cfg.HasMap("sensor")) {  // inline (Monte Carlo dispersions)
+                         c = LoadImuConfig(cfg.Child("sensor"));
+                       } else if (cfg.Has("sensor")) {
                          std::filesystem::path p;
                          cfg.ReadPath("sensor", &p);
                          c = LoadImuConfigFile(p);

@@ -301,11 +301,16 @@ class LaserAltimeterModel final : public PhasedModel {
   LaserAltimeter alt_;
 };
 
-std::filesystem::path ReadSensorPath(const ConfigNode& cfg) {
-  std::filesystem::path p;
+// `sensor:` is the path of the sensor's YAML file or its mapping inline (a
+// Monte Carlo campaign inlines a file whose keys it disperses).
+template <typename Config>
+Config ReadSensorConfig(const ConfigNode& cfg, Config (*load_node)(const ConfigNode&),
+                        Config (*load_file)(const std::filesystem::path&)) {
   cfg.Require("sensor");
+  if (cfg.HasMap("sensor")) return load_node(cfg.Child("sensor"));
+  std::filesystem::path p;
   cfg.ReadPath("sensor", &p);
-  return p;
+  return load_file(p);
 }
 
 }  // namespace
@@ -315,7 +320,8 @@ void RegisterLidarModels(ScheduledModelRegistry* registry) {
                      [](const std::string& name, const ConfigNode& cfg,
                         const ModelBuildContext& ctx) -> std::unique_ptr<ScheduledModel> {
                        cfg.MarkUsed("type");
-                       FlashLidarConfig c = LoadFlashLidarConfigFile(ReadSensorPath(cfg));
+                       FlashLidarConfig c =
+                           ReadSensorConfig(cfg, &LoadFlashLidarConfig, &LoadFlashLidarConfigFile);
                        if (cfg.Has("rate_hz")) {
                          cfg.Read("rate_hz", &c.rate_hz);
                          cfg.CheckRange("rate_hz", c.rate_hz, 0.0, 1000.0, true);
@@ -348,7 +354,8 @@ void RegisterLidarModels(ScheduledModelRegistry* registry) {
                      [](const std::string& name, const ConfigNode& cfg,
                         const ModelBuildContext& ctx) -> std::unique_ptr<ScheduledModel> {
                        cfg.MarkUsed("type");
-                       DopplerLidarConfig c = LoadDopplerLidarConfigFile(ReadSensorPath(cfg));
+                       DopplerLidarConfig c = ReadSensorConfig(cfg, &LoadDopplerLidarConfig,
+                                                               &LoadDopplerLidarConfigFile);
                        if (cfg.Has("rate_hz")) {
                          cfg.Read("rate_hz", &c.rate_hz);
                          cfg.CheckRange("rate_hz", c.rate_hz, 0.0, 1000.0, true);
@@ -363,7 +370,8 @@ void RegisterLidarModels(ScheduledModelRegistry* registry) {
                      [](const std::string& name, const ConfigNode& cfg,
                         const ModelBuildContext& ctx) -> std::unique_ptr<ScheduledModel> {
                        cfg.MarkUsed("type");
-                       LaserAltimeterConfig c = LoadLaserAltimeterConfigFile(ReadSensorPath(cfg));
+                       LaserAltimeterConfig c = ReadSensorConfig(cfg, &LoadLaserAltimeterConfig,
+                                                                 &LoadLaserAltimeterConfigFile);
                        if (cfg.Has("rate_hz")) {
                          cfg.Read("rate_hz", &c.rate_hz);
                          cfg.CheckRange("rate_hz", c.rate_hz, 0.0, 1000.0, true);

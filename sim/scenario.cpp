@@ -6,6 +6,7 @@
 
 #include "core/errors.h"
 #include "core/output.h"
+#include "sim/dispersion.h"
 
 namespace trnsim {
 namespace {
@@ -247,6 +248,9 @@ ScenarioConfig LoadScenario(const ConfigNode& root) {
                     s.flight.max_touchdown_horizontal_speed_mps);
     l.Finish();
   }
+  // Monte Carlo dispersions (sim/dispersion.h): checked here, drawn by
+  // `trnsim mc`; a single run flies the nominal scenario.
+  (void)LoadDispersions(root);
   root.Finish();
   return s;
 }

@@ -1,0 +1,188 @@
+"""trnsim mc: plots of one Monte Carlo campaign folder.
+
+Embedded into the trnsim binary at build time (apps/CMakeLists.txt) and run by
+`trnsim mc` / `trnsim mc merge` with TRNSIM_PLOT_PYTHON. Usage: mc_plots.py DIR.
+Reads DIR/runs.csv, DIR/mc_summary.json and the terrain_map.csv of the first
+run folder that has one, and writes DIR/plots/{landing_dispersion,
+landing_error,propellant,touchdown_speeds,nees}.png, each saved to
+NAME.partial.png and renamed.
+Exit codes: 0 done, 2 malformed input (message on stderr), 3 numpy/matplotlib missing.
+"""
+
+import csv
+import json
+import math
+import os
+import sys
+
+
+def fail(message, code=2):
+    print("trnsim mc plots: " + message, file=sys.stderr)
+    sys.exit(code)
+
+
+try:
+    import numpy as np
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+except ImportError as e:
+    fail("%s cannot import numpy/matplotlib (%s); install python3-matplotlib" % (sys.executable, e), 3)
+
+
+def save(fig, plots_dir, name):
+    partial = os.path.join(plots_dir, name + ".partial.png")
+    fig.savefig(partial, dpi=110)
+    plt.close(fig)
+    os.replace(partial, os.path.join(plots_dir, name + ".png"))
+
+
+def column(rows, name):
+    out = []
+    for r in rows:
+        v = r.get(name, "")
+        out.append(float(v) if v not in ("", None) else float("nan"))
+    return np.array(out, dtype=float)
+
+
+def no_data(ax, text):
+    ax.text(0.5, 0.5, text, ha="center", va="center", transform=ax.transAxes)
+
+
+def ellipse_xy(el):
+    if el is None or el.get("semi_major_m") is None:
+        return None
+    t = np.linspace(0.0, 2.0 * math.pi, 361)
+    a, b = el["semi_major_m"], el["semi_minor_m"]
+    ang = math.radians(el["angle_deg"] or 0.0)
+    x = a * np.cos(t)
+    y = b * np.sin(t)
+    return (el["center_e_m"] + x * math.cos(ang) - y * math.sin(ang),
+            el["center_n_m"] + x * math.sin(ang) + y * math.cos(ang))
+
+
+def plot_dispersion(camp_dir, rows, summary, plots_dir):
+    fig, ax = plt.subplots(figsize=(8, 7))
+    e = column(rows, "touchdown_e_m")
+    n = column(rows, "touchdown_n_m")
+    ok = np.isfinite(e) & np.isfinite(n)
+    el = summary.get("landing_error", {}).get("ellipse_3sigma")
+    exy = ellipse_xy(el)
+    # Extent: the points and the ellipse, with a margin (at least 50 m).
+    xs = list(e[ok]) + ([] if exy is None else list(exy[0])) + [0.0]
+    ys = list(n[ok]) + ([] if exy is None else list(exy[1])) + [0.0]
+    half = max(50.0, 1.2 * max(max(abs(v) for v in xs), max(abs(v) for v in ys)))
+    terrain = None
+    for r in rows:
+        p = os.path.join(camp_dir, "runs", "run_%05d" % int(r["run"]), "terrain_map.csv")
+        if os.path.exists(p):
+            terrain = p
+            break
+    if terrain is not None:
+        with open(terrain) as f:
+            m = list(csv.DictReader(f))
+        count = len(m)
+        k = int(round(math.sqrt(count)))
+        if k >= 2 and k * k == count:
+            te = column(m, "east_m").reshape(k, k)
+            tn = column(m, "north_m").reshape(k, k)
+            th = column(m, "height_m").reshape(k, k)
+            if np.isfinite(th).any():
+                cf = ax.contourf(te, tn, th, levels=20, cmap="terrain")
+                fig.colorbar(cf, ax=ax, label="terrain height (%s) [m]" %
+                             os.path.basename(os.path.dirname(terrain)))
+    ax.plot(e[ok], n[ok], "o", color="red", mec="k", ms=4, label="touchdown (%d runs)" % ok.sum())
+    if exy is not None:
+        ax.plot(exy[0], exy[1], "b-", lw=1.5, label="3-sigma ellipse")
+    ax.plot([0.0], [0.0], "*", color="yellow", mec="k", ms=14, label="target")
+    ax.set_xlim(-half, half)
+    ax.set_ylim(-half, half)
+    ax.set_aspect("equal")
+    ax.set_xlabel("east [m]")
+    ax.set_ylabel("north [m]")
+    ax.set_title("Landing dispersion: %s, %d runs" % (summary.get("scenario", "?"),
+                                                      summary.get("runs", 0)))
+    ax.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    save(fig, plots_dir, "landing_dispersion")
+
+
+def hist_cdf(plots_dir, name, title, series):
+    fig, axes = plt.subplots(len(series), 2, figsize=(10, 3.6 * len(series)), squeeze=False)
+    for row, (label, x) in enumerate(series):
+        x = x[np.isfinite(x)]
+        ah, ac = axes[row]
+        if len(x) == 0:
+            no_data(ah, "no data")
+            no_data(ac, "no data")
+        else:
+            ah.hist(x, bins=max(5, min(40, int(math.sqrt(len(x))) * 2)), color="tab:blue",
+                    edgecolor="k")
+            xs = np.sort(x)
+            ac.step(xs, np.arange(1, len(xs) + 1) / len(xs), where="post")
+            ac.set_ylim(0, 1.02)
+        ah.set_xlabel(label)
+        ah.set_ylabel("runs")
+        ac.set_xlabel(label)
+        ac.set_ylabel("cumulative fraction")
+        ah.grid(alpha=0.3)
+        ac.grid(alpha=0.3)
+    fig.suptitle(title)
+    fig.tight_layout()
+    save(fig, plots_dir, name)
+
+
+def plot_nees(rows, summary, plots_dir):
+    fig, ax = plt.subplots(figsize=(9, 4.5))
+    nees = column(rows, "nav_nees_mean")
+    runs = column(rows, "run")
+    ok = np.isfinite(nees)
+    info = summary.get("nees", {})
+    if ok.any():
+        ax.plot(runs[ok], nees[ok], "o", ms=4, label="mean NEES per run")
+        ax.axhline(6.0, color="k", lw=1, label="expected (6 states)")
+        band = info.get("band_95")
+        if band and band[0] is not None:
+            ax.axhspan(band[0], band[1], color="tab:green", alpha=0.2,
+                       label="95 %% band of the mean over %d runs" % info.get("runs", 0))
+        ax.axhline(info.get("mean", float("nan")), color="tab:red", lw=1, ls="--",
+                   label="campaign mean")
+        ax.legend(fontsize=8)
+    else:
+        no_data(ax, "no navigation covariance in these runs\n(perfect navigation: NEES undefined)")
+    ax.set_xlabel("run")
+    ax.set_ylabel("NEES")
+    ax.set_title("Navigation consistency across runs")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    save(fig, plots_dir, "nees")
+
+
+def main():
+    if len(sys.argv) != 2:
+        fail("usage: mc_plots.py CAMPAIGN_DIR")
+    camp_dir = sys.argv[1]
+    runs_csv = os.path.join(camp_dir, "runs.csv")
+    summary_json = os.path.join(camp_dir, "mc_summary.json")
+    if not os.path.exists(runs_csv) or not os.path.exists(summary_json):
+        fail("%s: no runs.csv / mc_summary.json (not an aggregated campaign?)" % camp_dir)
+    with open(runs_csv) as f:
+        rows = list(csv.DictReader(f))
+    with open(summary_json) as f:
+        summary = json.load(f)
+    plots_dir = os.path.join(camp_dir, "plots")
+    os.makedirs(plots_dir, exist_ok=True)
+    plot_dispersion(camp_dir, rows, summary, plots_dir)
+    hist_cdf(plots_dir, "landing_error", "Landing error",
+             [("position error [m]", column(rows, "position_error_m"))])
+    hist_cdf(plots_dir, "propellant", "Propellant used",
+             [("propellant used [kg]", column(rows, "propellant_used_kg"))])
+    hist_cdf(plots_dir, "touchdown_speeds", "Touchdown velocities",
+             [("vertical speed [m/s]", column(rows, "vertical_speed_mps")),
+              ("horizontal speed [m/s]", column(rows, "horizontal_speed_mps"))])
+    plot_nees(rows, summary, plots_dir)
+
+
+if __name__ == "__main__":
+    main()
