@@ -16,3 +16,7 @@ endif()
 trnsim_add_test(sim_lidar_models SOURCES lidar_models_test.cpp LIBS trnsim::sim)
 trnsim_add_test(sim_streaming SOURCES streaming_test.cpp LIBS trnsim::core)
 target_compile_definitions(test_sim_streaming PRIVATE TRNSIM_CLI_PATH="$<TARGET_FILE:trnsim>")
+# --- montecarlo ---
+trnsim_add_test(sim_montecarlo SOURCES montecarlo_test.cpp LIBS trnsim::montecarlo)
+trnsim_add_test(sim_mc_cli SOURCES mc_cli_test.cpp LIBS trnsim::core nlohmann_json::nlohmann_json)
+target_compile_definitions(test_sim_mc_cli PRIVATE TRNSIM_CLI_PATH="$<TARGET_FILE:trnsim>")
