@@ -63,16 +63,14 @@ def ellipse_xy(el):
 
 
 def plot_dispersion(camp_dir, rows, summary, plots_dir):
-    fig, ax = plt.subplots(figsize=(8, 7))
+    """Left: the touchdown points and the 3-sigma ellipse on the topography of
+    the first run's terrain_map.csv (km); right: a zoom on the points (m)."""
+    fig, (ax, az) = plt.subplots(1, 2, figsize=(14, 6.5))
     e = column(rows, "touchdown_e_m")
     n = column(rows, "touchdown_n_m")
     ok = np.isfinite(e) & np.isfinite(n)
     el = summary.get("landing_error", {}).get("ellipse_3sigma")
     exy = ellipse_xy(el)
-    # Extent: the points and the ellipse, with a margin (at least 50 m).
-    xs = list(e[ok]) + ([] if exy is None else list(exy[0])) + [0.0]
-    ys = list(n[ok]) + ([] if exy is None else list(exy[1])) + [0.0]
-    half = max(50.0, 1.2 * max(max(abs(v) for v in xs), max(abs(v) for v in ys)))
     terrain = None
     for r in rows:
         p = os.path.join(camp_dir, "runs", "run_%05d" % int(r["run"]), "terrain_map.csv")
@@ -85,25 +83,41 @@ def plot_dispersion(camp_dir, rows, summary, plots_dir):
         count = len(m)
         k = int(round(math.sqrt(count)))
         if k >= 2 and k * k == count:
-            te = column(m, "east_m").reshape(k, k)
-            tn = column(m, "north_m").reshape(k, k)
+            te = column(m, "east_m").reshape(k, k) / 1000.0
+            tn = column(m, "north_m").reshape(k, k) / 1000.0
             th = column(m, "height_m").reshape(k, k)
             if np.isfinite(th).any():
                 cf = ax.contourf(te, tn, th, levels=20, cmap="terrain")
-                fig.colorbar(cf, ax=ax, label="terrain height (%s) [m]" %
+                ax.contour(te, tn, th, levels=20, colors="k", linewidths=0.3, alpha=0.5)
+                fig.colorbar(cf, ax=ax, label="terrain height above ellipsoid [m] (%s)" %
                              os.path.basename(os.path.dirname(terrain)))
-    ax.plot(e[ok], n[ok], "o", color="red", mec="k", ms=4, label="touchdown (%d runs)" % ok.sum())
-    if exy is not None:
-        ax.plot(exy[0], exy[1], "b-", lw=1.5, label="3-sigma ellipse")
-    ax.plot([0.0], [0.0], "*", color="yellow", mec="k", ms=14, label="target")
-    ax.set_xlim(-half, half)
-    ax.set_ylim(-half, half)
-    ax.set_aspect("equal")
-    ax.set_xlabel("east [m]")
-    ax.set_ylabel("north [m]")
-    ax.set_title("Landing dispersion: %s, %d runs" % (summary.get("scenario", "?"),
-                                                      summary.get("runs", 0)))
-    ax.legend(loc="upper right", fontsize=8)
+    else:
+        no_data(ax, "no terrain_map.csv in the runs")
+    for a, scale in ((ax, 1000.0), (az, 1.0)):
+        a.plot([0.0], [0.0], "*", color="yellow", mec="k", ms=14, label="target", zorder=2)
+        a.plot(e[ok] / scale, n[ok] / scale, "o", color="red", mec="k", ms=4, zorder=3,
+               label="touchdown (%d runs)" % ok.sum())
+        if exy is not None:
+            a.plot(exy[0] / scale, exy[1] / scale, "b-", lw=1.5, zorder=4, label="3-sigma ellipse")
+        a.set_aspect("equal")
+        a.legend(loc="upper right", fontsize=8)
+    ax.set_xlabel("east [km]")
+    ax.set_ylabel("north [km]")
+    ax.set_title("Landing dispersion on the topography: %s, %d runs" %
+                 (summary.get("scenario", "?"), summary.get("runs", 0)))
+    # Zoom: the points and the ellipse around their centre, at least 1 mm across.
+    xs = list(e[ok]) + ([] if exy is None else list(exy[0]))
+    ys = list(n[ok]) + ([] if exy is None else list(exy[1]))
+    if xs:
+        cx, cy = 0.5 * (min(xs) + max(xs)), 0.5 * (min(ys) + max(ys))
+        half = max(1e-3, 0.6 * max(max(xs) - min(xs), max(ys) - min(ys)))
+        az.set_xlim(cx - half, cx + half)
+        az.set_ylim(cy - half, cy + half)
+        az.ticklabel_format(useOffset=False, style="sci", scilimits=(-3, 4))
+    az.set_xlabel("east of the target [m]")
+    az.set_ylabel("north of the target [m]")
+    az.set_title("Touchdown points and 3-sigma ellipse (zoom)")
+    az.grid(alpha=0.3)
     fig.tight_layout()
     save(fig, plots_dir, "landing_dispersion")
 
