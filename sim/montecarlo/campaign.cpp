@@ -226,7 +226,16 @@ CampaignShareResult RunCampaignShare(const CampaignOptions& o) {
           "dispersions); use a new --out");
     }
   } else if (o.rank == 0) {
-    WriteFileAtomically(campaign_path, campaign.dump(2) + "\n");
+    // Shards of a job array may start at once on the same folder: each writes
+    // its own temporary file (the contents are the same) and renames it.
+    std::filesystem::path tmp = campaign_path;
+    tmp += fmt::format(".{}.partial", getpid());
+    {
+      std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+      f << campaign.dump(2) << "\n";
+      if (!f) throw DataError(tmp, "cannot write the campaign record");
+    }
+    std::filesystem::rename(tmp, campaign_path);
   }
 
   // This process' share: shard, then rank.
