@@ -119,6 +119,11 @@ void AddMcCommand(CLI::App& app) {
     co.threads = opt->threads;
     if (!opt->shard.empty()) ParseShard(opt->shard, &co.shard_index, &co.shard_count);
     co.worker = SelfExecutable();
+    if (!MpiBuilt() && MpiLauncherSize() > 1) {
+      throw UsageError(
+          "mc: started by mpirun, but this trnsim was built without MPI (install libopenmpi-dev "
+          "and configure again), so every rank would fly every run; use --threads or --shard");
+    }
     MpiWorld world = MpiStart(nullptr, nullptr);
     co.rank = world.rank;
     co.ranks = world.size;

@@ -21,6 +21,13 @@ bool LaunchedByMpirun() {
 }
 }  // namespace
 
+int MpiLauncherSize() {
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_SIZE"}) {
+    if (const char* s = std::getenv(v); s != nullptr && std::atoi(s) > 0) return std::atoi(s);
+  }
+  return 1;
+}
+
 #ifdef TRNSIM_HAVE_MPI
 bool MpiBuilt() { return true; }
 

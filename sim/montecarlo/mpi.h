@@ -15,6 +15,8 @@ struct MpiWorld {
 
 /// Whether this build has MPI.
 bool MpiBuilt();
+/// The number of processes mpirun started (its environment), 1 without it.
+int MpiLauncherSize();
 /// Initializes MPI when launched by mpirun (else rank 0 of 1).
 MpiWorld MpiStart(int* argc, char*** argv);
 /// Waits for every rank (no-op without MPI).
