@@ -65,6 +65,12 @@ CliOption* CliCommand::add_option(const std::string& name, uint64_t& value,
   return options_.back().get();
 }
 
+CliOption* CliCommand::add_option(const std::string& name, std::vector<std::string>& value,
+                                  const std::string& description) {
+  options_.push_back(std::make_unique<CliOption>(AddOption(app_, name, value, description)));
+  return options_.back().get();
+}
+
 CliOption* CliCommand::add_flag(const std::string& name, bool& value,
                                 const std::string& description) {
   options_.push_back(std::make_unique<CliOption>(app_->add_flag(name, value, description)));
@@ -74,6 +80,14 @@ CliOption* CliCommand::add_flag(const std::string& name, bool& value,
 void CliCommand::callback(std::function<void()> fn) { app_->callback(std::move(fn)); }
 
 void CliCommand::require_subcommand(int count) { app_->require_subcommand(count); }
+
+void CliCommand::require_subcommand(int min, int max) {
+  app_->require_subcommand(static_cast<std::size_t>(min), static_cast<std::size_t>(max));
+}
+
+bool CliCommand::parsed() const { return app_->parsed(); }
+
+void CliCommand::group(const std::string& name) { app_->group(name); }
 
 void CliCommand::footer(const std::string& text) { app_->footer(text); }
 

@@ -50,9 +50,16 @@ class CliCommand {
   CliOption* add_option(const std::string& name, int& value, const std::string& description = "");
   CliOption* add_option(const std::string& name, uint64_t& value,
                         const std::string& description = "");
+  CliOption* add_option(const std::string& name, std::vector<std::string>& value,
+                        const std::string& description = "");
   CliOption* add_flag(const std::string& name, bool& value, const std::string& description = "");
   void callback(std::function<void()> fn);
   void require_subcommand(int count);
+  void require_subcommand(int min, int max);
+  /// Whether this (sub)command was given on the command line.
+  bool parsed() const;
+  /// The help group; "" hides the command from --help.
+  void group(const std::string& name);
   void footer(const std::string& text);
 
  private:

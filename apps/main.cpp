@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   trnsim::apps::AddReportCommand(commands);
   trnsim::apps::AddLidarCommand(commands);
   trnsim::apps::AddRenderCommand(commands);
+  trnsim::apps::AddMcCommand(commands);
 
   try {
     app.parse(argc, argv);

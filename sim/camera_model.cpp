@@ -158,10 +158,15 @@ void RegisterCameraModel(ScheduledModelRegistry* registry) {
                      [](const std::string& name, const ConfigNode& cfg,
                         const ModelBuildContext& ctx) -> std::unique_ptr<ScheduledModel> {
                        cfg.MarkUsed("type");
-                       std::filesystem::path camera_path;
                        cfg.Require("camera");
-                       cfg.ReadPath("camera", &camera_path);
-                       CameraConfig camera = LoadCameraConfigFile(camera_path);
+                       CameraConfig camera;
+                       if (cfg.HasMap("camera")) {  // inline (Monte Carlo dispersions)
+                         camera = LoadCameraConfig(cfg.Child("camera"));
+                       } else {
+                         std::filesystem::path camera_path;
+                         cfg.ReadPath("camera", &camera_path);
+                         camera = LoadCameraConfigFile(camera_path);
+                       }
                        ReadModelRate(cfg, &camera.rate_hz);
                        std::set<FlightPhase> phases = ReadModelPhases(cfg, {"braking", "approach"});
                        double max_height_m = 8000.0, az = 90.0 * kDegToRad, el = 20.0 * kDegToRad;

@@ -288,11 +288,16 @@ class LaserAltimeterModel final : public PhasedModel {
   LaserAltimeter alt_;
 };
 
-std::filesystem::path ReadSensorPath(const ConfigNode& cfg) {
-  std::filesystem::path p;
+// `sensor:` is the path of the sensor's YAML file or its mapping inline (a
+// Monte Carlo campaign inlines a file whose keys it disperses).
+template <typename Config>
+Config ReadSensorConfig(const ConfigNode& cfg, Config (*load_node)(const ConfigNode&),
+                        Config (*load_file)(const std::filesystem::path&)) {
   cfg.Require("sensor");
+  if (cfg.HasMap("sensor")) return load_node(cfg.Child("sensor"));
+  std::filesystem::path p;
   cfg.ReadPath("sensor", &p);
-  return p;
+  return load_file(p);
 }
 
 }  // namespace
@@ -302,7 +307,8 @@ void RegisterLidarModels(ScheduledModelRegistry* registry) {
                      [](const std::string& name, const ConfigNode& cfg,
                         const ModelBuildContext& ctx) -> std::unique_ptr<ScheduledModel> {
                        cfg.MarkUsed("type");
-                       FlashLidarConfig c = LoadFlashLidarConfigFile(ReadSensorPath(cfg));
+                       FlashLidarConfig c =
+                           ReadSensorConfig(cfg, &LoadFlashLidarConfig, &LoadFlashLidarConfigFile);
                        ReadModelRate(cfg, &c.rate_hz);
                        const std::set<FlightPhase> phases = ReadModelPhases(cfg, {"approach"});
                        double max_height_m = 2000.0;
@@ -332,7 +338,8 @@ void RegisterLidarModels(ScheduledModelRegistry* registry) {
                      [](const std::string& name, const ConfigNode& cfg,
                         const ModelBuildContext& ctx) -> std::unique_ptr<ScheduledModel> {
                        cfg.MarkUsed("type");
-                       DopplerLidarConfig c = LoadDopplerLidarConfigFile(ReadSensorPath(cfg));
+                       DopplerLidarConfig c = ReadSensorConfig(cfg, &LoadDopplerLidarConfig,
+                                                               &LoadDopplerLidarConfigFile);
                        ReadModelRate(cfg, &c.rate_hz);
                        const std::set<FlightPhase> phases =
                            ReadModelPhases(cfg, {"braking", "approach", "vertical_descent"});
@@ -344,7 +351,8 @@ void RegisterLidarModels(ScheduledModelRegistry* registry) {
                      [](const std::string& name, const ConfigNode& cfg,
                         const ModelBuildContext& ctx) -> std::unique_ptr<ScheduledModel> {
                        cfg.MarkUsed("type");
-                       LaserAltimeterConfig c = LoadLaserAltimeterConfigFile(ReadSensorPath(cfg));
+                       LaserAltimeterConfig c = ReadSensorConfig(cfg, &LoadLaserAltimeterConfig,
+                                                                 &LoadLaserAltimeterConfigFile);
                        ReadModelRate(cfg, &c.rate_hz);
                        const std::set<FlightPhase> phases =
                            ReadModelPhases(cfg, {"braking", "approach", "vertical_descent"});

@@ -8,6 +8,7 @@
 
 #include "core/errors.h"
 #include "core/output.h"
+#include "sim/dispersion.h"
 
 namespace trnsim {
 namespace {
@@ -265,6 +266,9 @@ ScenarioConfig LoadScenario(const ConfigNode& root) {
   } else {
     root.MarkUsed("reference");
   }
+  // Monte Carlo dispersions (sim/dispersion.h): checked here, drawn by
+  // `trnsim mc`; a single run flies the nominal scenario.
+  (void)LoadDispersions(root);
   root.Finish();
   return s;
 }
