@@ -108,8 +108,13 @@ def main():
     os.symlink(os.path.join(a.source_dir, "data"), os.path.join(work, "data"))
     if os.path.isdir(shared):
         os.symlink(shared, os.path.join(root, "shared"))
-    prelude = (f'trnsim() {{ "{a.cli}" "$@"; }}\n'
-               "set -e -o pipefail\n")
+    # `trnsim` on PATH (a link to the binary under test), so that commands
+    # that start it themselves (mpirun) find it too.
+    bin_dir = os.path.join(root, "bin")
+    os.makedirs(bin_dir)
+    os.symlink(os.path.abspath(a.cli), os.path.join(bin_dir, "trnsim"))
+    env = dict(os.environ, PATH=bin_dir + os.pathsep + os.environ.get("PATH", ""))
+    prelude = "set -e -o pipefail\n"
     failures, ran, checked, skipped = [], 0, 0, 0
     for line, marks, body in blocks:
         kinds = [k for k, _ in marks]
@@ -127,7 +132,7 @@ def main():
         setup = "\n".join(arg for k, arg in marks if k == "setup")
         print(f"{where}: running\n{script}", flush=True)
         r = subprocess.run(["bash", "-c", prelude + setup + "\n" + script], cwd=work,
-                           capture_output=True, text=True)
+                           capture_output=True, text=True, env=env)
         ran += 1
         if r.returncode != 0:
             failures.append(f"{where}: exit {r.returncode}\n{r.stdout[-3000:]}{r.stderr[-3000:]}")

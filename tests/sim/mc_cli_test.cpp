@@ -37,11 +37,11 @@ std::string RunName(int i) {
 
 std::string Quote(const fs::path& p) { return "'" + p.string() + "'"; }
 
-// The reference: the uninterrupted campaign on one thread, with plots.
+// The reference: the uninterrupted campaign on one thread, with plots. Each
+// test process flies its own (CTest runs the tests of this file in parallel).
 const fs::path& Reference() {
   static const fs::path dir = [] {
-    const fs::path d = fs::temp_directory_path() / "trnsim_tests" / "mc_reference";
-    fs::remove_all(d);
+    const fs::path d = testing::MakeTempDir("mc_reference");
     const testing::CliResult r =
         testing::RunCli("mc " + McScenario() + " --runs " + std::to_string(kRuns) + " --out " +
                         Quote(d) + " --threads 1");
