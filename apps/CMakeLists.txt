@@ -14,7 +14,7 @@ target_include_directories(trnsim PRIVATE ${TRNSIM_SOURCE_ROOT})
 target_link_libraries(trnsim PRIVATE trnsim::core trnsim::env CLI11::CLI11 nlohmann_json::nlohmann_json)
 trnsim_target_options(trnsim)
 
-# --- report (sensors area): plots by an embedded matplotlib script ---
+# --- report: plots by an embedded matplotlib script ---
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/report_plots.py TRNSIM_REPORT_SCRIPT)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS report_plots.py)
 configure_file(report_script.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/apps/report_script.h @ONLY)
@@ -23,10 +23,10 @@ target_include_directories(trnsim PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_compile_definitions(trnsim PRIVATE TRNSIM_PLOT_PYTHON="${TRNSIM_PLOT_PYTHON}")
 target_link_libraries(trnsim PRIVATE trnsim::sensors trnsim::render)
 
-# --- run (descent area): trnsim run links the simulator ---
+# --- run: trnsim run links the simulator ---
 target_link_libraries(trnsim PRIVATE trnsim::sim)
 
-# --- render (camera area): trnsim render links the camera, renderer and simulator ---
+# --- render: trnsim render links the camera, renderer and simulator ---
 target_link_libraries(trnsim PRIVATE trnsim::sensors trnsim::render trnsim::sim fmt::fmt)
 
 # --- montecarlo: trnsim mc, its plots by an embedded matplotlib script ---

@@ -1,5 +1,5 @@
 // trnsim lidar: flash-LIDAR frames of a DEM from a pose in the site's landing
-// frame, or along a scenario's trajectory (lidar area).
+// frame, or along a scenario's trajectory.
 //
 //   trnsim lidar --dem DEM.tif [--site LAT,LON] --pose "x y z roll pitch yaw"
 //                --sensor data/sensors/flash_lidar.yaml [--seed N] [--time-s T] --out DIR

@@ -1,4 +1,4 @@
-// LIDAR and ray-casting benchmarks (lidar area), figures in docs/performance.md:
+// LIDAR and ray-casting benchmarks, figures in docs/performance.md:
 //  - a 512 x 512 downward frustum (20 deg FOV, from 1 km) over a 2049 x 2049
 //    heightfield (1 m posts): rays per second through our sensor path
 //    (EmbreeScene::CastRays: double rays in, float packets of 16, double

@@ -1,4 +1,4 @@
-# env: Moon body, gravity, terrain, sun. Each area lists its own sources below.
+# env: Moon body, gravity, terrain, sun.
 set(TRNSIM_ENV_BODY_SOURCES
   moon.cpp
 )

@@ -1,14 +1,14 @@
-# render module. Each area lists its own sources below.
-# --- ray-march reference caster and terrain map (sensors area) ---
+# render module.
+# --- ray-march reference caster and terrain map ---
 set(TRNSIM_RENDER_RAYMARCH_SOURCES
   ray_march.cpp
   terrain_map.cpp
 )
-# --- Embree scene (lidar area) ---
+# --- Embree scene ---
 set(TRNSIM_RENDER_EMBREE_SOURCES
   embree_scene.cpp
 )
-# --- EGL/OpenGL renderer and photometry (camera area) ---
+# --- EGL/OpenGL renderer and photometry ---
 set(TRNSIM_RENDER_GL_SOURCES
   photometry.cpp
   scene_renderer.cpp
@@ -23,9 +23,9 @@ trnsim_add_library(render
   ${TRNSIM_RENDER_GL_SOURCES}
 )
 target_link_libraries(trnsim_render PUBLIC trnsim::env trnsim::core)
-# --- Embree scene (lidar area): Embree stays private to render ---
+# --- Embree scene: Embree stays private to render ---
 target_link_libraries(trnsim_render PRIVATE embree)
-# --- EGL/OpenGL renderer and photometry (camera area): EGL, GL and GDAL stay private ---
+# --- EGL/OpenGL renderer and photometry: EGL, GL and GDAL stay private ---
 target_link_libraries(trnsim_render PRIVATE GDAL::GDAL fmt::fmt)
 # EGL is optional (TRNSIM_WITH_EGL, detected at configure time in the top-level
 # CMakeLists.txt): without it gl_renderer.cpp builds only the config and the

@@ -1,11 +1,11 @@
-# sensors module. Each area lists its own sources below.
-# --- altimeter, velocimeter and their CSV logs (sensors area) ---
+# sensors module.
+# --- altimeter, velocimeter and their CSV logs ---
 set(TRNSIM_SENSORS_DESCENT_SOURCES
   altimeter.cpp
   velocimeter.cpp
   sensor_log.cpp
 )
-# --- laser altimeter, flash LIDAR (lidar area) ---
+# --- laser altimeter, flash LIDAR ---
 set(TRNSIM_SENSORS_LIDAR_SOURCES
   lidar_common.cpp
   flash_lidar.cpp
@@ -13,11 +13,11 @@ set(TRNSIM_SENSORS_LIDAR_SOURCES
   doppler_lidar.cpp
   lidar_io.cpp
 )
-# --- camera (camera area) ---
+# --- camera ---
 set(TRNSIM_SENSORS_CAMERA_SOURCES
   camera.cpp
 )
-# --- inertial measurement unit (imu area) ---
+# --- inertial measurement unit ---
 set(TRNSIM_SENSORS_IMU_SOURCES
   imu.cpp
 )
@@ -28,7 +28,7 @@ trnsim_add_library(sensors
   ${TRNSIM_SENSORS_IMU_SOURCES}
 )
 target_link_libraries(trnsim_sensors PUBLIC trnsim::render trnsim::env trnsim::core)
-# --- camera (camera area): JSON sidecars ---
+# --- camera: JSON sidecars ---
 target_link_libraries(trnsim_sensors PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
-# --- laser altimeter, flash LIDAR (lidar area): GDAL (TIFF/PNG) and JSON stay private ---
+# --- laser altimeter, flash LIDAR: GDAL (TIFF/PNG) and JSON stay private ---
 target_link_libraries(trnsim_sensors PRIVATE GDAL::GDAL nlohmann_json::nlohmann_json)

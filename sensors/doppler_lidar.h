@@ -1,5 +1,5 @@
 #pragma once
-// Navigation-Doppler-Lidar-style velocimeter (lidar area): three (or more)
+// Navigation-Doppler-Lidar-style velocimeter: three (or more)
 // beams fixed in the sensor frame S, each measuring its slant range and the
 // line-of-sight velocity of the sensor relative to the ground, from which the
 // velocity vector is solved by least squares.

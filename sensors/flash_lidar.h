@@ -1,5 +1,5 @@
 #pragma once
-// Flash LIDAR (lidar area): a rows x cols range image of the terrain per frame,
+// Flash LIDAR: a rows x cols range image of the terrain per frame,
 // cast on a RayCaster (the Embree scene in a run).
 //
 // Pixels. Sensor frame S: boresight +z, image columns along +x, rows along +y

@@ -1,5 +1,5 @@
 #pragma once
-// Multi-beam laser altimeter (lidar area): N beams, each a thin ray cast on a
+// Multi-beam laser altimeter: N beams, each a thin ray cast on a
 // RayCaster, with directions in the sensor frame S from YAML.
 //
 //   range_i = truth_i + b_i + N(0, sigma_floor^2 + (sigma_fraction truth_i)^2)

@@ -1,5 +1,5 @@
 #pragma once
-// Pieces shared by the LIDAR sensors (lidar area): the mounting X_BS of a
+// Pieces shared by the LIDAR sensors: the mounting X_BS of a
 // sensor on the body, beam directions in the sensor frame S, and the pose of S
 // along a short stretch of trajectory (for per-pixel / per-beam timestamps).
 //

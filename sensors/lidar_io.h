@@ -1,5 +1,5 @@
 #pragma once
-// Files of a flash-LIDAR frame (lidar area). A frame folder holds
+// Files of a flash-LIDAR frame. A frame folder holds
 //   range.tif      float32 GeoTIFF-less TIFF (GDAL GTiff driver), metres, NaN = no return
 //   range_preview.png  16-bit grey PNG: 0 = no return, 1..65535 linear from
 //                  the frame's min to max range (both in frame.json)

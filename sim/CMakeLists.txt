@@ -16,9 +16,9 @@ trnsim_add_library(sim
 target_link_libraries(trnsim_sim
   PUBLIC trnsim::guidance trnsim::nav trnsim::sensors trnsim::render trnsim::env trnsim::core
   PRIVATE nlohmann_json::nlohmann_json)
-# --- camera (camera area): the camera as a scheduled model ---
+# --- camera: the camera as a scheduled model ---
 target_sources(trnsim_sim PRIVATE camera_model.cpp)
-# --- lidar (lidar area): flash LIDAR, NDL and laser altimeter as scheduled models ---
+# --- lidar: flash LIDAR, NDL and laser altimeter as scheduled models ---
 target_sources(trnsim_sim PRIVATE lidar_models.cpp)
 # --- montecarlo: campaigns (threads, shards, MPI ranks), their statistics ---
 find_package(Threads REQUIRED)

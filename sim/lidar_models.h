@@ -1,5 +1,5 @@
 #pragma once
-// The LIDAR sensors as scheduled models of a run (lidar area; sim/scheduler.h).
+// The LIDAR sensors as scheduled models of a run (sim/scheduler.h).
 //
 // Scenario blocks (under `sensors:`; sensor YAML paths relative to the scenario):
 //   hazard_lidar:

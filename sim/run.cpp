@@ -14,7 +14,7 @@
 #include "env/dem.h"
 #include "env/gravity.h"
 #include "env/onboard_map.h"
-#include "render/embree_scene.h"  // lidar area
+#include "render/embree_scene.h"
 #include "render/ray_march.h"
 #include "render/terrain_map.h"
 #include "sim/scheduler.h"
@@ -207,7 +207,7 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
     throw ConfigError(sc.source, 0, "onboard_map", "the onboard map does not cover the site");
   }
   spdlog::info("{}; site height on the map {:.2f} m", onboard_map->description(), map_site_h);
-  // lidar area: the sensors cast on the Embree scene of the terrain stack, built
+  // The sensors cast on the Embree scene of the terrain stack, built
   // once per run (native posts of every layer; render/embree_scene.h); the
   // ray-march (render/ray_march.h) stays as the cross-check in the tests.
   const EmbreeScene ray_caster(*terrain, PlanSceneLayers(*terrain, L, {}));

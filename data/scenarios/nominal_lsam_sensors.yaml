@@ -1,8 +1,8 @@
-# Nominal LSAM descent with the LIDAR sensors (lidar area): the nominal_lsam
-# scenario plus a flash LIDAR recording frames during the approach (below 1 km,
-# 1 frame/s into lidar/hazard_lidar/frame_NNNN), a Navigation Doppler Lidar and
-# a multi-beam laser altimeter logged in sensors/<name>.csv. All sensors cast
-# on the run's Embree scene. Other areas append their sensors below (camera).
+# Nominal LSAM descent with every sensor: the nominal_lsam scenario plus an
+# IMU at 100 Hz, a flash LIDAR recording frames during the approach (below
+# 1 km, 1 frame/s into lidar/hazard_lidar/frame_NNNN), a Navigation Doppler
+# Lidar and a multi-beam laser altimeter logged in sensors/<name>.csv, and the
+# navigation camera. All sensors cast on the run's Embree scene.
 # Run: trnsim run data/scenarios/nominal_lsam_sensors.yaml --out run-lsam-sensors
 #
 # Nominal LSAM descent (REFERENCE.md: Fisher & Striepe, AAS 07-119): de-orbit
@@ -39,7 +39,7 @@ sensors:
   velocimeter: {rate_hz: 5}
   imu:                          # 100 Hz from the dense output, sensors/imu.csv
     sensor: ../sensors/imu.yaml
-  # --- lidar area ---
+  # --- LIDAR sensors ---
   hazard_lidar:
     type: flash_lidar
     sensor: ../sensors/flash_lidar.yaml
@@ -58,7 +58,7 @@ sensors:
     sensor: ../sensors/laser_altimeter.yaml
     rate_hz: 5
     phases: [braking, approach, vertical_descent]
-  # --- camera area ---
+  # --- camera ---
   nav_camera:                   # frames into images/nav_camera_NNNNNN.*, index in sensors/nav_camera.csv
     type: camera
     camera: ../sensors/nav_camera.yaml

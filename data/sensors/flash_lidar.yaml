@@ -1,4 +1,4 @@
-# Flash LIDAR for hazard detection (lidar area; sensors/flash_lidar.h documents
+# Flash LIDAR for hazard detection (sensors/flash_lidar.h documents
 # every key). Sensor frame S: boresight +z, image x = columns, y = rows.
 # Mounting on the body B: trnsim's descent attitude has +z_B along the thrust
 # (sim/flight.cpp), so roll 180 deg points the boresight along -z_B, below the

@@ -1,4 +1,4 @@
-# Multi-beam laser altimeter (lidar area; sensors/laser_altimeter.h): beam
+# Multi-beam laser altimeter (sensors/laser_altimeter.h): beam
 # count and directions in the sensor frame S (boresight +z).
 name: laser_altimeter
 rate_hz: 10

@@ -1,4 +1,4 @@
-# Navigation Doppler Lidar (lidar area; sensors/doppler_lidar.h): three beams
+# Navigation Doppler Lidar (sensors/doppler_lidar.h): three beams
 # 22.5 deg off the boresight, 120 deg apart, range and line-of-sight velocity
 # per beam, velocity vector by least squares.
 name: ndl

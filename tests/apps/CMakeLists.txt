@@ -1,13 +1,13 @@
-# tests for apps/. Each area adds its own tests below.
-# --- report (sensors area) ---
+# tests for apps/.
+# --- report ---
 trnsim_add_test(report SOURCES report_test.cpp)
-# --- gravity (gravity area) ---
+# --- gravity ---
 trnsim_add_test(gravity_cli SOURCES gravity_cli_test.cpp LIBS trnsim::env nlohmann_json::nlohmann_json)
-# --- terrain (terrain area) ---
+# --- terrain ---
 trnsim_add_test(terrain_cli SOURCES terrain_cli_test.cpp LIBS trnsim::env nlohmann_json::nlohmann_json)
-# --- render (camera area) ---
+# --- render ---
 trnsim_add_test(render_cli SOURCES render_cli_test.cpp LIBS trnsim::render trnsim::env nlohmann_json::nlohmann_json)
-# --- lidar (lidar area) ---
+# --- lidar ---
 trnsim_add_test(lidar_cli SOURCES lidar_cli_test.cpp LIBS trnsim::sensors trnsim::env nlohmann_json::nlohmann_json
   LABELS e2e)
 # --- render on the README's example site and along a scenario (slow) ---

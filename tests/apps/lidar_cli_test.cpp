@@ -1,4 +1,4 @@
-// CLI tests of `trnsim lidar` (lidar area): an offline frame from a DEM with a
+// CLI tests of `trnsim lidar`: an offline frame from a DEM with a
 // hole, and bad input (pose, field of view) as one line and exit code 2.
 
 #include <gtest/gtest.h>

@@ -1,10 +1,10 @@
-# tests for render/. Each area adds its own tests below.
-# --- ray-march and terrain map (sensors area) ---
+# tests for render/.
+# --- ray-march and terrain map ---
 trnsim_add_test(ray_march SOURCES ray_march_test.cpp LIBS trnsim::render)
 trnsim_add_test(terrain_map SOURCES terrain_map_test.cpp LIBS trnsim::render)
-# --- Embree scene (lidar area) ---
+# --- Embree scene ---
 trnsim_add_test(embree_scene SOURCES embree_scene_test.cpp LIBS trnsim::render)
-# --- renderer (camera area) ---
+# --- renderer ---
 trnsim_add_test(photometry SOURCES photometry_test.cpp LIBS trnsim::render)
 if(TRNSIM_HAS_EGL)  # the EGL renderer is optional (see the top-level CMakeLists.txt)
   trnsim_add_test(gl_renderer SOURCES gl_renderer_test.cpp LIBS trnsim::render)

@@ -1,5 +1,5 @@
 #pragma once
-// Analytic terrains for the Embree scene and LIDAR tests (lidar area): a plane
+// Analytic terrains for the Embree scene and LIDAR tests: a plane
 // and a sphere in M written as heights above the simulation's ellipsoid, so the
 // hit of any ray has a closed form. Cartesian(lat, lon, h) is linear in h along
 // the ellipsoid normal up(lat, lon): p(h) = p(0) + h up, which gives h directly.

@@ -1,13 +1,13 @@
-# tests for sensors/. Each area adds its own tests below.
-# --- altimeter, velocimeter, sensor logs (sensors area) ---
+# tests for sensors/.
+# --- altimeter, velocimeter, sensor logs ---
 trnsim_add_test(altimeter SOURCES altimeter_test.cpp LIBS trnsim::sensors)
 trnsim_add_test(velocimeter SOURCES velocimeter_test.cpp LIBS trnsim::sensors)
 trnsim_add_test(sensor_log SOURCES sensor_log_test.cpp LIBS trnsim::sensors)
-# --- laser altimeter, flash LIDAR (lidar area) ---
+# --- laser altimeter, flash LIDAR ---
 trnsim_add_test(lidar_sensors
   SOURCES flash_lidar_test.cpp lidar_io_test.cpp lidar_beams_test.cpp
   LIBS trnsim::sensors)
-# --- camera (camera area) ---
+# --- camera ---
 trnsim_add_test(camera SOURCES camera_test.cpp LIBS trnsim::sensors nlohmann_json::nlohmann_json)
 # --- inertial measurement unit ---
 trnsim_add_test(imu SOURCES imu_test.cpp LIBS trnsim::sensors)

@@ -1,5 +1,5 @@
 #pragma once
-// A plane in M under an Embree scene, for the LIDAR sensor tests (lidar area).
+// A plane in M under an Embree scene, for the LIDAR sensor tests.
 
 #include <memory>
 

@@ -1,4 +1,4 @@
-# tests for sim/ and guidance/ (descent area)
+# tests for sim/ and guidance/
 trnsim_add_test(sim_integrator SOURCES integrator_test.cpp LIBS trnsim::sim)
 trnsim_add_test(sim_vehicle SOURCES vehicle_test.cpp LIBS trnsim::sim)
 trnsim_add_test(sim_guidance SOURCES guidance_test.cpp LIBS trnsim::guidance)
@@ -6,7 +6,7 @@ trnsim_add_test(sim_descent SOURCES descent_test.cpp LIBS trnsim::sim)
 trnsim_add_test(sim_run_cli SOURCES run_cli_test.cpp LIBS trnsim::sim nlohmann_json::nlohmann_json
   LABELS e2e)
 target_compile_definitions(test_sim_run_cli PRIVATE TRNSIM_CLI_PATH="$<TARGET_FILE:trnsim>")
-# --- camera (camera area) ---
+# --- camera ---
 trnsim_add_test(sim_camera_model SOURCES camera_model_test.cpp LIBS trnsim::sim nlohmann_json::nlohmann_json)
 trnsim_add_test(sim_loop SOURCES loop_test.cpp LIBS trnsim::sim)
 trnsim_add_test(sim_scheduler SOURCES scheduler_test.cpp LIBS trnsim::sim)
@@ -24,5 +24,6 @@ trnsim_add_test(sim_replay SOURCES replay_test.cpp LIBS trnsim::sim nlohmann_jso
 target_compile_definitions(test_sim_replay PRIVATE TRNSIM_CLI_PATH="$<TARGET_FILE:trnsim>")
 # --- montecarlo ---
 trnsim_add_test(sim_montecarlo SOURCES montecarlo_test.cpp LIBS trnsim::montecarlo)
-trnsim_add_test(sim_mc_cli SOURCES mc_cli_test.cpp LIBS trnsim::core nlohmann_json::nlohmann_json)
+trnsim_add_test(sim_mc_cli SOURCES mc_cli_test.cpp LIBS trnsim::core nlohmann_json::nlohmann_json
+  LABELS e2e)
 target_compile_definitions(test_sim_mc_cli PRIVATE TRNSIM_CLI_PATH="$<TARGET_FILE:trnsim>")
