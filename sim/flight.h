@@ -28,11 +28,11 @@
 // navigation source (perfect navigation) they are located by root finding on
 // the estimate; otherwise they are checked at each flight-software step.
 // Scheduling: the flight-software step runs at guidance.rate_hz in the powered
-// phases (and in the descent coast for a source that is not continuous); tick-sampled models (sim/scheduler.h) at their own periods, before
-// the step when both fall on the same tick; dense-output models (the IMU) and
-// the trajectory record (output_rate_hz) from the integrator's dense output,
-// so they never cut the steps; plus a record at every event. All tick times
-// are integer microseconds (SimTime) since the epoch.
+// phases (and in the descent coast for a source that is not continuous); tick-sampled models
+// (sim/scheduler.h) at their own periods, before the step when both fall on the same tick;
+// dense-output models (the IMU) and the trajectory record (output_rate_hz) from the integrator's
+// dense output, so they never cut the steps; plus a record at every event. All tick times are
+// integer microseconds (SimTime) since the epoch.
 
 #include <Eigen/Core>
 
