@@ -6,10 +6,13 @@ set -euo pipefail
 cli="$(realpath "${1:?usage: scripts/update-golden.sh path/to/trnsim}")"
 root="$(cd "$(dirname "$0")/.." && pwd)"
 tmp="$(mktemp -d)"
+shared="$(cd "$root/.." && pwd)/shared/data"
 trap 'rm -rf "$tmp"' EXIT
 record() {  # name, scenario args
   local name="$1"; shift
   "$cli" run "$@" --out "$tmp/$name" --no-plots --progress-s 0 > "$tmp/$name.log" 2>&1
+  # The shared data folder's absolute path, as the test writes it (golden_test.cpp).
+  sed -i "s|$shared|<shared-data>|g" "$tmp/$name/summary.json"
   (cd "$tmp/$name" && sha256sum summary.json trajectory.csv events.json sensors/*.csv) \
     > "$root/tests/sim/golden/$name.sha256"
   echo "recorded $name"

@@ -12,6 +12,7 @@
 #include <fstream>
 #include <iterator>
 
+#include "core/output.h"
 #include "tests/test_util.h"
 
 namespace trnsim {
@@ -27,6 +28,17 @@ void ExpectGolden(const std::string& name, const std::string& scenario_arg) {
   const auto r = testing::RunCli("run " + scenario_arg + " --out " + dir.string() +
                                  " --no-plots --progress-s 0");
   ASSERT_EQ(r.exit_code, 0) << r.output;
+  // summary.json names data files by absolute path: the shared data folder is
+  // written as <shared-data> so that the digest does not depend on where the
+  // checkout lies (scripts/update-golden.sh does the same).
+  {
+    std::string text = ReadTextFile(dir / "summary.json");
+    const std::string shared = testing::SharedDataDir().string();
+    for (size_t p = text.find(shared); p != std::string::npos; p = text.find(shared, p)) {
+      text.replace(p, shared.size(), "<shared-data>");
+    }
+    WriteFileAtomically(dir / "summary.json", text);
+  }
   const fs::path golden = testing::SourceDir() / "tests/sim/golden" / (name + ".sha256");
   ASSERT_TRUE(fs::exists(golden)) << golden;
   const std::string cmd = "cd '" + dir.string() + "' && sha256sum --quiet -c '" + golden.string() +
