@@ -60,6 +60,40 @@ std::string PlotPython() {
   return TRNSIM_PLOT_PYTHON;
 }
 
+namespace {
+
+// Writes `script_text` (embedded in the binary, so plots work from any folder) to a
+// temporary file and runs it on `dir` with the plot interpreter. The script
+// exits 2 for a malformed folder and 3 without numpy/matplotlib.
+void RunPlotScript(const char* script_text, const std::string& stem,
+                   const std::filesystem::path& dir, const std::string& what) {
+  static std::atomic<int> counter{0};
+  TempFile script{
+      std::filesystem::temp_directory_path() /
+      (stem + "_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".py")};
+  WriteFileAtomically(script.path, script_text);
+  const std::string python = PlotPython();
+  spdlog::info("{}: plotting {} with {}", stem, dir.string(), python);
+  const int code = RunProcess({python, script.path.string(), dir.string()});
+  switch (code) {
+    case 0:
+      spdlog::info("plots written to {}", (dir / "plots").string());
+      return;
+    case 2:
+      throw DataError(dir, "malformed " + what + " (see the message above)");
+    case 3:
+    case 127:
+      throw ReportError("the plot interpreter '" + python +
+                        "' lacks numpy/matplotlib; install python3-matplotlib or set "
+                        "TRNSIM_PLOT_PYTHON");
+    default:
+      throw ReportError("the plot script for the " + what + " failed with exit code " +
+                        std::to_string(code));
+  }
+}
+
+}  // namespace
+
 void WriteReport(const std::filesystem::path& run_dir) {
   if (!std::filesystem::is_directory(run_dir)) {
     throw DataError(run_dir, "not a directory (expected a trnsim run directory)");
@@ -67,57 +101,14 @@ void WriteReport(const std::filesystem::path& run_dir) {
   if (!std::filesystem::exists(run_dir / "trajectory.csv")) {
     throw DataError(run_dir, "no trajectory.csv here (expected a trnsim run directory)");
   }
-  // The script lives in the binary, so the report works from any folder.
-  static std::atomic<int> counter{0};
-  TempFile script{
-      std::filesystem::temp_directory_path() /
-      ("trnsim_report_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".py")};
-  WriteFileAtomically(script.path, kReportPlotsScript);
-
-  const std::string python = PlotPython();
-  spdlog::info("report: plotting {} with {}", run_dir.string(), python);
-  const int code = RunProcess({python, script.path.string(), run_dir.string()});
-  switch (code) {
-    case 0:
-      spdlog::info("report: wrote {}", (run_dir / "plots").string());
-      return;
-    case 2:
-      throw DataError(run_dir, "malformed run directory (see the message above)");
-    case 3:
-    case 127:
-      throw ReportError("the plot interpreter '" + python +
-                        "' lacks numpy/matplotlib; install python3-matplotlib or set "
-                        "TRNSIM_PLOT_PYTHON");
-    default:
-      throw ReportError("the plot script failed with exit code " + std::to_string(code));
-  }
+  RunPlotScript(kReportPlotsScript, "trnsim_report", run_dir, "run directory");
 }
 
 void WriteCampaignPlots(const std::filesystem::path& campaign_dir) {
   if (!std::filesystem::exists(campaign_dir / "runs.csv")) {
     throw DataError(campaign_dir, "no runs.csv here (expected an aggregated trnsim mc folder)");
   }
-  static std::atomic<int> counter{0};
-  TempFile script{
-      std::filesystem::temp_directory_path() /
-      ("trnsim_mc_plots_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".py")};
-  WriteFileAtomically(script.path, kMcPlotsScript);
-  const std::string python = PlotPython();
-  const int code = RunProcess({python, script.path.string(), campaign_dir.string()});
-  switch (code) {
-    case 0:
-      spdlog::info("mc: plots written to {}", (campaign_dir / "plots").string());
-      return;
-    case 2:
-      throw DataError(campaign_dir, "malformed campaign folder (see the message above)");
-    case 3:
-    case 127:
-      throw ReportError("the plot interpreter '" + python +
-                        "' lacks numpy/matplotlib; install python3-matplotlib or set "
-                        "TRNSIM_PLOT_PYTHON");
-    default:
-      throw ReportError("the campaign plot script failed with exit code " + std::to_string(code));
-  }
+  RunPlotScript(kMcPlotsScript, "trnsim_mc_plots", campaign_dir, "campaign folder");
 }
 
 }  // namespace trnsim::apps
