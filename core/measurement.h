@@ -21,6 +21,8 @@
 //                             plus the least-squares velocity in S
 //   FrameMeasurement          an image or point cloud written to the run
 //                             folder (camera, flash LIDAR): its path and pose
+//   TrnFixMeasurement         a terrain-relative position fix of a camera: the
+//                             camera position in M with its covariance
 #include <Eigen/Core>
 
 #include <limits>
@@ -96,9 +98,26 @@ struct FrameMeasurement : MeasurementHeader {
   Eigen::Vector3d p_BS_B = Eigen::Vector3d::Zero();
 };
 
-using Measurement =
-    std::variant<ImuMeasurement, AltimeterMeasurement, VelocimeterMeasurement,
-                 LaserAltimeterMeasurement, DopplerLidarMeasurement, FrameMeasurement>;
+/// A terrain-relative navigation fix: the position of the camera S (its
+/// projection centre) in M, from registering an image against the onboard map
+/// database. `valid` is false for a failed registration (the reason in
+/// `reason`); a valid fix carries its covariance. The vehicle position follows
+/// from the mounting: p_MB_M = p_MS_M - R_MS * R_BS^T * p_BS_B (R_MB known
+/// onboard).
+struct TrnFixMeasurement : MeasurementHeader {
+  Eigen::Vector3d p_MS_M = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  Eigen::Matrix3d cov_p_M = Eigen::Matrix3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  Eigen::Matrix3d R_MS = Eigen::Matrix3d::Identity();  ///< sensor attitude at the frame time
+  Eigen::Vector3d p_BS_B = Eigen::Vector3d::Zero();    ///< sensor position on B (mounting)
+  std::string method;                                  ///< registration method (orb, ncc, ...)
+  std::string reason;                                  ///< why a fix failed; empty when valid
+  int inliers = 0;
+  double score = std::numeric_limits<double>::quiet_NaN();
+};
+
+using Measurement = std::variant<ImuMeasurement, AltimeterMeasurement, VelocimeterMeasurement,
+                                 LaserAltimeterMeasurement, DopplerLidarMeasurement,
+                                 FrameMeasurement, TrnFixMeasurement>;
 
 /// The common fields of any measurement.
 inline const MeasurementHeader& HeaderOf(const Measurement& m) {
