@@ -5,6 +5,7 @@ trnsim_add_library(core
   log.cpp
   output.cpp
   rng.cpp
+  threads.cpp
 )
 target_link_libraries(trnsim_core
   PUBLIC Eigen3::Eigen spdlog::spdlog fmt::fmt

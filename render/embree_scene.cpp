@@ -1,6 +1,7 @@
 #include "render/embree_scene.h"
 
 #include <embree3/rtcore.h>
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -14,6 +15,7 @@
 #include <thread>
 
 #include "core/errors.h"
+#include "core/threads.h"
 #include "env/terrain_stack.h"
 
 namespace trnsim {
@@ -437,7 +439,8 @@ void EmbreeScene::Impl::Build(std::vector<std::vector<double>> heights) {
     p_MG_M = ell.CalcCartesian({F.spec.grid.lat_of_row(r), F.spec.grid.lon_of_col(c), h});
   }
 
-  device = rtcNewDevice(nullptr);
+  const std::string device_config = fmt::format("threads={}", CalcAvailableThreads());
+  device = rtcNewDevice(device_config.c_str());
   if (!device) throw std::runtime_error("rtcNewDevice failed");
   rtcSetDeviceErrorFunction(device, ErrorCallback, nullptr);
   rtcSetDeviceMemoryMonitorFunction(device, MemoryMonitor, mem);
@@ -909,7 +912,7 @@ EmbreeScene::EmbreeScene(const TerrainSource& terrain, std::vector<SceneLayer> l
   }
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<std::vector<double>> heights(layers.size());
-  const unsigned nthreads = std::max(1u, std::min(4u, std::thread::hardware_concurrency()));
+  const unsigned nthreads = static_cast<unsigned>(std::min(4, CalcAvailableThreads()));
   for (size_t k = 0; k < layers.size(); ++k) {
     const GeoGrid& g = layers[k].grid;
     std::vector<double>& h = heights[k];

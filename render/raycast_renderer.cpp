@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "core/errors.h"
+#include "core/threads.h"
 
 namespace trnsim {
 
@@ -42,8 +43,7 @@ RayCastRenderer::RayCastRenderer(const RayCaster& caster, const LandingFrame& L,
 }
 
 int RayCastRenderer::threads() const {
-  return config_.threads > 0 ? config_.threads
-                             : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  return config_.threads > 0 ? config_.threads : CalcAvailableThreads();
 }
 
 std::string RayCastRenderer::description() const {

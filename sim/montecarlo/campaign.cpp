@@ -13,6 +13,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <limits>
 #include <map>
@@ -133,6 +134,15 @@ WorkerExit SpawnWorker(const std::vector<std::string>& args, const std::filesyst
   std::vector<char*> argv;
   for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
+  // The run's environment: this process's, with TRNSIM_THREADS=1 (core/threads.h):
+  // the pool is the parallelism of a campaign.
+  static const char kThreads[] = "TRNSIM_THREADS=1";
+  std::vector<char*> envp;
+  for (char** e = environ; *e != nullptr; ++e) {
+    if (std::strncmp(*e, "TRNSIM_THREADS=", 15) != 0) envp.push_back(*e);
+  }
+  envp.push_back(const_cast<char*>(kThreads));
+  envp.push_back(nullptr);
   const std::string log_path = log.string();
   const pid_t parent = getpid();
   const pid_t pid = fork();
@@ -147,7 +157,7 @@ WorkerExit SpawnWorker(const std::vector<std::string>& args, const std::filesyst
       dup2(fd, STDERR_FILENO);
       close(fd);
     }
-    execv(argv[0], argv.data());
+    execve(argv[0], argv.data(), envp.data());
     _exit(127);
   }
   int status = 0;

@@ -11,7 +11,8 @@
 //
 // Every run is flown by a child process (`trnsim mc-worker`), so runs share
 // no state (logging, caches) whatever the number of threads; a pool of
-// `threads` threads keeps that many children busy. A run is written into
+// `threads` threads keeps that many children busy, each run single-threaded
+// (TRNSIM_THREADS=1, core/threads.h). A run is written into
 // run_NNNNN.partial/ and renamed when complete; a campaign started again on
 // the same DIR skips the complete runs and redoes the partial ones, so a
 // killed campaign resumes to the same results. A shard k/K takes the runs
