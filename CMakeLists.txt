@@ -14,6 +14,11 @@ option(TRNSIM_BUILD_TESTS "Build the unit tests" ON)
 option(TRNSIM_BUILD_BENCH "Build the benchmarks" ON)
 option(TRNSIM_SANITIZE "Build with -fsanitize=address,undefined" OFF)
 option(TRNSIM_WITH_EGL "Build the headless EGL/OpenGL camera renderer when EGL is found" ON)
+option(TRNSIM_BUILD_FUZZ "Build only the libFuzzer targets of the readers (fuzz/, clang)" OFF)
+if(TRNSIM_BUILD_FUZZ)
+  add_subdirectory(fuzz)
+  return()
+endif()
 
 include(cmake/TrnsimTargets.cmake)
 

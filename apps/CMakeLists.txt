@@ -3,6 +3,7 @@ add_executable(trnsim
   cli.cpp
   cli_util.cpp
   cmd_gravity.cpp
+  csv_readers.cpp
   cmd_terrain.cpp
   cmd_run.cpp
   cmd_report.cpp

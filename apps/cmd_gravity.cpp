@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "apps/commands.h"
+#include "apps/csv_readers.h"
 #include "core/errors.h"
 #include "core/frames.h"
 #include "core/output.h"
@@ -45,98 +46,10 @@ struct GravityArgs {
   std::string out;
 };
 
-struct PointRow {
-  std::string name;
-  Eigen::Vector3d p_MQ_M;
-  int N = 0;
-  int line = 0;  // in the input file, for errors
-};
-
 struct Result {
   double U = 0.0;
   Eigen::Vector3d a = Eigen::Vector3d::Zero();
 };
-
-std::string_view Trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
-    s.remove_suffix(1);
-  return s;
-}
-
-std::vector<std::string_view> SplitCsv(std::string_view line) {
-  std::vector<std::string_view> out;
-  std::size_t start = 0;
-  while (true) {
-    const std::size_t comma = line.find(',', start);
-    out.push_back(
-        Trim(line.substr(start, comma == std::string_view::npos ? comma : comma - start)));
-    if (comma == std::string_view::npos) break;
-    start = comma + 1;
-  }
-  return out;
-}
-
-std::vector<PointRow> ReadPoints(const std::filesystem::path& path) {
-  const std::string text = ReadTextFile(path);
-  std::istringstream in(text);
-  std::string line;
-  int line_no = 0;
-  std::array<int, 5> col{-1, -1, -1, -1, -1};  // name, x_m, y_m, z_m, N
-  static constexpr std::array<const char*, 5> kNames{"name", "x_m", "y_m", "z_m", "N"};
-  std::size_t n_fields = 0;
-  std::vector<PointRow> rows;
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (Trim(line).empty()) continue;
-    const std::vector<std::string_view> f = SplitCsv(line);
-    if (n_fields == 0) {
-      for (std::size_t i = 0; i < f.size(); ++i) {
-        for (std::size_t k = 0; k < kNames.size(); ++k) {
-          if (f[i] == kNames[k]) col[k] = static_cast<int>(i);
-        }
-      }
-      for (std::size_t k = 0; k < kNames.size(); ++k) {
-        if (col[k] < 0) {
-          throw DataError(path, fmt::format("line {}: header lacks column '{}' (needs "
-                                            "name,x_m,y_m,z_m,N)",
-                                            line_no, kNames[k]));
-        }
-      }
-      n_fields = f.size();
-      continue;
-    }
-    if (f.size() != n_fields) {
-      throw DataError(
-          path, fmt::format("line {}: {} fields, the header has {}", line_no, f.size(), n_fields));
-    }
-    PointRow row;
-    row.name = std::string(f[col[0]]);
-    for (int k = 0; k < 3; ++k) {
-      const std::string_view v = f[col[k + 1]];
-      double value = 0.0;
-      const auto [ptr, ec] = std::from_chars(v.data(), v.data() + v.size(), value);
-      if (v.empty() || ec != std::errc() || ptr != v.data() + v.size() || !std::isfinite(value)) {
-        throw DataError(
-            path, fmt::format("line {}: bad number '{}' in column {}", line_no, v, kNames[k + 1]));
-      }
-      row.p_MQ_M[k] = value;
-    }
-    const std::string_view nv = f[col[4]];
-    const auto [ptr, ec] = std::from_chars(nv.data(), nv.data() + nv.size(), row.N);
-    if (nv.empty() || ec != std::errc() || ptr != nv.data() + nv.size() || row.N < 0) {
-      throw DataError(path,
-                      fmt::format("line {}: bad degree N '{}' (an integer >= 0)", line_no, nv));
-    }
-    if (row.p_MQ_M.norm() < 1.0) {
-      throw DataError(path, fmt::format("line {}: point at the Moon's centre", line_no));
-    }
-    row.line = line_no;
-    rows.push_back(std::move(row));
-  }
-  if (n_fields == 0) throw DataError(path, "empty file (needs a header name,x_m,y_m,z_m,N)");
-  return rows;
-}
 
 std::string CsvHeader() { return "name,x_m,y_m,z_m,N,U,ax,ay,az\n"; }
 
@@ -185,9 +98,9 @@ void Run(const GravityArgs& args) {
   }
 
   const std::filesystem::path in_path(args.points);
-  const std::vector<PointRow> rows = ReadPoints(in_path);
+  const std::vector<GravityPointRow> rows = ParseGravityPointsCsv(ReadTextFile(in_path), in_path);
   std::string csv = CsvHeader();
-  for (const PointRow& row : rows) {
+  for (const GravityPointRow& row : rows) {
     if (row.N > model->degree()) {
       throw DataError(in_path, fmt::format("line {}: N = {} exceeds the degree {} of {}", row.line,
                                            row.N, model->degree(), model->description()));

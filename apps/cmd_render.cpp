@@ -26,6 +26,7 @@
 
 #include "apps/cli_util.h"
 #include "apps/commands.h"
+#include "apps/csv_readers.h"
 #include "core/config.h"
 #include "core/errors.h"
 #include "core/frames.h"
@@ -142,45 +143,6 @@ void RenderSingle(const RenderArgs& a) {
                f.intrinsics.width * f.intrinsics.height, f.lit_pixels, f.renderer);
 }
 
-// Positions in L (east_m, north_m, up_m columns) of a run's trajectory.csv.
-struct TrajectoryRow {
-  double t_s = 0;
-  Eigen::Vector3d p_L = Eigen::Vector3d::Zero();
-};
-
-std::vector<TrajectoryRow> ReadTrajectory(const std::filesystem::path& path) {
-  std::istringstream in(ReadTextFile(path));
-  std::string line;
-  std::getline(in, line);
-  std::vector<std::string> cols;
-  {
-    std::stringstream h(line);
-    std::string c;
-    while (std::getline(h, c, ',')) cols.push_back(c);
-  }
-  auto col = [&](const std::string& name) {
-    for (size_t i = 0; i < cols.size(); ++i) {
-      if (cols[i] == name) return i;
-    }
-    throw DataError(path, "no column " + name);
-  };
-  const size_t it = col("t_s"), ie = col("east_m"), in_ = col("north_m"), iu = col("up_m");
-  std::vector<TrajectoryRow> rows;
-  int line_no = 1;
-  while (std::getline(in, line)) {
-    ++line_no;
-    std::vector<std::string> f;
-    std::stringstream ls(line);
-    std::string c;
-    while (std::getline(ls, c, ',')) f.push_back(c);
-    if (f.size() < cols.size()) continue;
-    auto num = [&](size_t i) { return ParseCsvNumber(path, line_no, cols[i], f[i]); };
-    rows.push_back({num(it), {num(ie), num(in_), num(iu)}});
-  }
-  if (rows.size() < 2) throw DataError(path, "fewer than two trajectory rows");
-  return rows;
-}
-
 void RenderAlongScenario(const RenderArgs& args) {
   const std::string& scenario_path = args.scenario;
   const std::string& camera_path = args.camera;
@@ -196,7 +158,8 @@ void RenderAlongScenario(const RenderArgs& args) {
   spdlog::info("render: flying {} for its trajectory (into {})", scenario_path,
                (dir / "run").string());
   RunScenario(scenario, dir / "run");
-  const std::vector<TrajectoryRow> traj = ReadTrajectory(dir / "run" / "trajectory.csv");
+  const std::vector<TrajectoryRow> traj = ParseTrajectoryCsv(
+      ReadTextFile(dir / "run" / "trajectory.csv"), dir / "run" / "trajectory.csv");
   const std::unique_ptr<TerrainStack> terrain = MakeTerrainStack(scenario.terrain);
   const LandingFrame L(scenario.site_lat_rad, scenario.site_lon_rad);
   const CameraBackendChoice choice = ChooseRenderBackend(args.renderer, &cfg);

@@ -3,6 +3,7 @@ trnsim_add_library(core
   errors.cpp
   frames.cpp
   log.cpp
+  memory.cpp
   output.cpp
   rng.cpp
 )

@@ -15,6 +15,7 @@
 #include "core/config.h"
 #include "core/errors.h"
 #include "core/log.h"
+#include "core/memory.h"
 #include "core/output.h"
 
 namespace trnsim {
@@ -115,10 +116,11 @@ struct DatasetCloser {
 };
 using DatasetPtr = std::unique_ptr<GDALDataset, DatasetCloser>;
 
+// deg shifted by a multiple of 360 into (ref - 180, ref + 180] (not finite: unchanged).
 double UnwrapNear(double deg, double ref_deg) {
-  while (deg - ref_deg > 180.0) deg -= 360.0;
-  while (deg - ref_deg < -180.0) deg += 360.0;
-  return deg;
+  const double d = deg - ref_deg;
+  if (!std::isfinite(d) || std::abs(d) <= 180.0) return deg;
+  return ref_deg + std::remainder(d, 360.0);
 }
 
 }  // namespace
@@ -133,6 +135,11 @@ DemProduct ReadDem(const DemConfig& cfg) {
   if (!ds) throw DataError(path, "GDAL cannot open it as a raster" + QuietGdal::Last());
   const int cols = ds->GetRasterXSize(), rows = ds->GetRasterYSize();
   if (cols < 2 || rows < 2) throw DataError(path, "raster is smaller than 2 x 2");
+  // The posts are held as float32 (plus one row of float64 while reading).
+  const std::string too_big =
+      CheckMemoryBudget(4.0 * static_cast<double>(cols) * rows + 8.0 * cols,
+                        std::to_string(cols) + " x " + std::to_string(rows) + " posts of float32");
+  if (!too_big.empty()) throw DataError(path, "the raster " + too_big);
   if (cfg.band < 1 || cfg.band > ds->GetRasterCount()) {
     throw DataError(path, "has no band " + std::to_string(cfg.band));
   }
@@ -316,6 +323,10 @@ DemProduct ReadDem(const DemConfig& cfg) {
   out.values_were_radii = radius;
   out.reference = ref;
   out.no_data_count = raster.CountNoData();
+  if (out.no_data_count == static_cast<int64_t>(rows) * cols) {
+    throw DataError(path, "every post is no-data (" + std::to_string(cols) + " x " +
+                              std::to_string(rows) + "): no heights to use");
+  }
   out.raster = std::move(raster);
   spdlog::info("DEM {}: {} x {} posts ({}), {}, reference {}, {} no-data cells", path.string(),
                cols, rows, out.driver, radius ? "radii" : "heights", ref.ToString(),

@@ -263,6 +263,10 @@ SphericalHarmonicCoefficients ParseShadrText(std::string_view text,
       if (!ParseDouble(f[1], &gm_km3) || !(gm_km3 > 0.0)) err.Throw("bad GM (km^3/s^2)");
       if (!ParseDouble(f[2], &sigma)) err.Throw("bad GM uncertainty");
       if (!ParseInt(f[3], &degree) || degree < 0) err.Throw("bad degree");
+      if (degree > kMaxGravityFileDegree) {
+        err.Throw(
+            fmt::format("degree {} above the supported maximum {}", degree, kMaxGravityFileDegree));
+      }
       if (!ParseInt(f[4], &order) || order < 0 || order > degree) err.Throw("bad order");
       if (!ParseInt(f[5], &normalization) || normalization < 0 || normalization > 1) {
         err.Throw("normalization state must be 0 (unnormalized) or 1 (fully normalized)");

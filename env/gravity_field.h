@@ -40,6 +40,11 @@ struct SphericalHarmonicCoefficients {
   SphericalHarmonicCoefficients Truncated(int n_max) const;
 };
 
+/// The highest degree a coefficient file may declare: the evaluator stays free
+/// of overflow to about this degree (env/gravity_sh.h), and the field then
+/// needs about 240 MiB. A header above it is a DataError.
+inline constexpr int kMaxGravityFileDegree = 2700;
+
 /// Parses GMAT `.cof` text; `path` names it in errors.
 SphericalHarmonicCoefficients ParseCofText(std::string_view text,
                                            const std::filesystem::path& path);

@@ -10,6 +10,7 @@
 #include <system_error>
 
 #include "core/errors.h"
+#include "core/memory.h"
 #include "core/output.h"
 
 namespace trnsim {
@@ -47,9 +48,26 @@ Image<T> ReadBand(const std::filesystem::path& path, GDALDataType type) {
   GDALAllRegister();
   DatasetPtr ds(GDALDataset::FromHandle(GDALOpen(path.c_str(), GA_ReadOnly)));
   if (!ds) throw DataError(path, "cannot open image");
+  // One grey band of the expected sample type (8- or 16-bit integers for the
+  // grey images, float32 for the depth maps): anything else is another product.
+  if (ds->GetRasterCount() != 1) {
+    throw DataError(path, "expected a single-band (grey) image, got " +
+                              std::to_string(ds->GetRasterCount()) + " bands");
+  }
+  const GDALDataType have = ds->GetRasterBand(1)->GetRasterDataType();
+  const bool ok = type == GDT_UInt16 ? (have == GDT_Byte || have == GDT_UInt16) : have == type;
+  if (!ok) {
+    throw DataError(path, std::string("expected ") +
+                              (type == GDT_UInt16 ? "8- or 16-bit integer" : "float32") +
+                              " samples, got " + GDALGetDataTypeName(have));
+  }
   Image<T> img;
   img.width = ds->GetRasterXSize();
   img.height = ds->GetRasterYSize();
+  const std::string too_big =
+      CheckMemoryBudget(static_cast<double>(sizeof(T)) * img.width * img.height,
+                        std::to_string(img.width) + " x " + std::to_string(img.height) + " pixels");
+  if (!too_big.empty()) throw DataError(path, "the image " + too_big);
   img.pixels.resize(static_cast<size_t>(img.width) * img.height);
   if (ds->GetRasterBand(1)->RasterIO(GF_Read, 0, 0, img.width, img.height, img.pixels.data(),
                                      img.width, img.height, type, 0, 0) != CE_None) {

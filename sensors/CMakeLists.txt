@@ -12,6 +12,7 @@ set(TRNSIM_SENSORS_LIDAR_SOURCES
   laser_altimeter.cpp
   doppler_lidar.cpp
   lidar_io.cpp
+  point_cloud_io.cpp
 )
 # --- camera ---
 set(TRNSIM_SENSORS_CAMERA_SOURCES

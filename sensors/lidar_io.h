@@ -28,6 +28,7 @@
 
 #include "core/frames.h"
 #include "sensors/flash_lidar.h"
+#include "sensors/point_cloud_io.h"
 
 namespace trnsim {
 
@@ -39,26 +40,6 @@ std::vector<float> ReadRangeTiff(const std::filesystem::path& path, int* rows, i
 /// 16-bit PNG preview (see above); returns the [min, max] range used (NaN, NaN if empty).
 Eigen::Vector2d WriteRangePreviewPng(const std::filesystem::path& path,
                                      const std::vector<float>& values, int rows, int cols);
-
-/// A point cloud as read back from PCD/PLY: named fields, one row per point.
-struct PointCloudFile {
-  std::vector<std::string> fields;
-  std::vector<std::string> types;           ///< PCD types ("F") / PLY types ("float", "double")
-  std::vector<int> sizes;                   ///< bytes per field
-  std::vector<std::vector<double>> points;  ///< points[i][field]
-  std::string viewpoint;                    ///< PCD VIEWPOINT line (empty for PLY)
-};
-
-/// Writes x y z [+ t] points. `double_xyz` stores x y z as float64.
-void WritePcd(const std::filesystem::path& path, const std::vector<Eigen::Vector3d>& xyz,
-              const std::vector<float>& t, bool double_xyz,
-              const std::string& viewpoint = "0 0 0 1 0 0 0");
-void WritePly(const std::filesystem::path& path, const std::vector<Eigen::Vector3d>& xyz,
-              const std::vector<float>& t, bool double_xyz);
-/// Readers for the binary PCD / PLY this module writes (and for the common
-/// binary variants of the same layout). Throw DataError on malformed files.
-PointCloudFile ReadPcd(const std::filesystem::path& path);
-PointCloudFile ReadPly(const std::filesystem::path& path);
 
 /// Extra facts for the sidecar.
 struct FrameMetadata {

@@ -452,6 +452,21 @@ TEST(GravityFile, ShadrUnnormalizedIsNormalized) {
   EXPECT_NEAR(k.Cnm(2, 0), -2.0e-4 / std::sqrt(5.0), 1e-18);
 }
 
+TEST(GravityFile, HeaderDegreeAboveTheMaximumIsRefused) {
+  // A header of degree 2^31 - 1 once asked for 2^61 coefficients.
+  try {
+    (void)ParseShadrText("1738.0, 4902.8, 0.0, 2147483647, 0, 1\n", "huge.tab");
+    ADD_FAILURE() << "no error";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("line 1: degree 2147483647 above the supported maximum"),
+              std::string::npos)
+        << e.what();
+  }
+  const SphericalHarmonicCoefficients k = ParseShadrText(
+      "1738.0, 4902.8, 0.0, " + std::to_string(kMaxGravityFileDegree) + ", 0, 1\n", "max.tab");
+  EXPECT_EQ(k.degree, kMaxGravityFileDegree);
+}
+
 TEST(GravityFile, ShadrBadLinesNameTheLine) {
   const std::string good = "1738.0, 4902.801056, 0.0, 3, 3, 1, 0.0, 0.0\n2, 0, -9e-5, 0.0\n";
   auto error_of = [](const std::string& text) -> std::string {

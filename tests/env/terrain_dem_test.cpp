@@ -11,6 +11,7 @@
 #include <fstream>
 
 #include "core/errors.h"
+#include "core/output.h"
 #include "env/dem.h"
 #include "env/procedural.h"
 #include "tests/env/terrain_properties.h"
@@ -269,6 +270,57 @@ TEST(TerrainDem, HonoursScaleOffsetNoDataAndReference) {
   EXPECT_FALSE(q.values_were_radii);
   EXPECT_EQ(q.reference.kind, ReferenceSurface::Kind::kNone);
   EXPECT_NEAR(q.raster.at(3, 4), 1737400.0 + 0.5 * (300 - 37 * 4), 0.2);  // float of a radius
+}
+
+}  // namespace
+}  // namespace trnsim
+
+namespace trnsim {
+namespace {
+
+// A VRT raster (GDAL's XML, no pixel data: every post reads 0) on the Moon's sphere.
+std::string Vrt(long cols, long rows, const std::string& geotransform,
+                const std::string& band_extra = "") {
+  return "<VRTDataset rasterXSize=\"" + std::to_string(cols) + "\" rasterYSize=\"" +
+         std::to_string(rows) +
+         "\">\n  <SRS>GEOGCS[&quot;Moon&quot;,DATUM[&quot;Moon&quot;,SPHEROID[&quot;Moon&quot;,"
+         "1737400,0]],PRIMEM[&quot;Reference_Meridian&quot;,0],UNIT[&quot;degree&quot;,"
+         "0.0174532925199433]]</SRS>\n  <GeoTransform>" +
+         geotransform + "</GeoTransform>\n  <VRTRasterBand dataType=\"Float32\" band=\"1\">" +
+         band_extra + "</VRTRasterBand>\n</VRTDataset>\n";
+}
+
+DemConfig DemAt(const std::filesystem::path& path) {
+  DemConfig cfg;
+  cfg.path = path;
+  return cfg;
+}
+
+std::string DemError(const std::filesystem::path& path) {
+  try {
+    (void)ReadDem(DemAt(path));
+  } catch (const DataError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+// Inputs found by fuzzing and the limits: DataErrors, never a hang or an OOM kill.
+TEST(TerrainDem, HugeAllNoDataAndWildGeotransformsAreRefused) {
+  const auto dir = testing::MakeTempDir("dem_limits");
+  WriteFileAtomically(dir / "huge.vrt", Vrt(1000000, 1000000, "0, 0.00036, 0, 90, 0, -0.00018"));
+  const std::string huge = DemError(dir / "huge.vrt");
+  EXPECT_NE(huge.find("needs 3.6 TiB of memory (1000000 x 1000000 posts of float32)"),
+            std::string::npos)
+      << huge;
+  WriteFileAtomically(dir / "holes.vrt",
+                      Vrt(4, 4, "0, 1, 0, 2, 0, -1", "<NoDataValue>0</NoDataValue>"));
+  EXPECT_NE(DemError(dir / "holes.vrt").find("every post is no-data"), std::string::npos);
+  // A longitude of 1e300 once made the unwrapping loop forever.
+  WriteFileAtomically(dir / "far.vrt", Vrt(4, 4, "1e300, 1, 0, 2, 0, -1"));
+  EXPECT_NE(DemError(dir / "far.vrt"), "no error");
+  WriteFileAtomically(dir / "ok.vrt", Vrt(4, 4, "0, 1, 0, 2, 0, -1"));
+  EXPECT_EQ(ReadDem(DemAt(dir / "ok.vrt")).raster.grid().cols, 4);
 }
 
 }  // namespace

@@ -17,6 +17,8 @@
 namespace trnsim {
 namespace {
 
+using namespace std::string_literals;
+
 using testing::HoleyTerrain;
 using testing::MakePlaneScene;
 using testing::NadirPose;
@@ -116,6 +118,51 @@ TEST(LidarIo, HolesInTheDemAreNaNAndAbsentFromTheCloud) {
   const auto dir = testing::MakeTempDir("lidar_io_holes");
   WriteFlashLidarFrame(dir, f, lidar);
   EXPECT_EQ(ReadPcd(dir / "cloud_S.pcd").points.size(), static_cast<size_t>(f.valid_count()));
+}
+
+// Malformed clouds found by the fuzzers (fuzz/corpus/pcd, fuzz/corpus/ply):
+// each is a DataError, never an out-of-range read or a crash.
+TEST(PointCloudFiles, MalformedHeadersAreDataErrors) {
+  auto pcd_error = [](const std::string& bytes) {
+    try {
+      (void)ParsePcd(bytes, "bad.pcd");
+    } catch (const DataError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string head = "FIELDS x\nSIZE 4\nTYPE F\nCOUNT 1\n";
+  // VIEWPOINT without values once threw std::out_of_range (exit 1).
+  EXPECT_EQ(ParsePcd("VIEWPOINT\n" + head + "POINTS 0\nDATA binary\n", "v.pcd").viewpoint, "");
+  // A SIZE that does not match its TYPE once read past the end of the data.
+  EXPECT_NE(pcd_error("FIELDS x\nSIZE 1\nTYPE F\nPOINTS 1\nDATA binary\na").find("unsupported"),
+            std::string::npos);
+  EXPECT_NE(pcd_error("FIELDS x\nSIZE -4\nTYPE F\nPOINTS 1\nDATA binary\nabcd")
+                .find("unsupported PCD field"),
+            std::string::npos);
+  // A point count whose record bytes overflow must not match the data size.
+  EXPECT_NE(pcd_error(head + "POINTS 4611686018427387904\nDATA binary\n").find("data size"),
+            std::string::npos);
+  EXPECT_NE(pcd_error(head + "POINTS -3\nDATA binary\n").find("POINTS"), std::string::npos);
+  EXPECT_NE(pcd_error(head + "POINTS 1\n").find("not terminated"), std::string::npos);
+  auto ply_error = [](const std::string& bytes) {
+    try {
+      (void)ParsePly(bytes, "bad.ply");
+    } catch (const DataError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string ply = "ply\nformat binary_little_endian 1.0\nelement vertex 1\n";
+  EXPECT_NE(ply_error(ply + "property list uchar int i\nend_header\nabcd").find("unsupported"),
+            std::string::npos);
+  EXPECT_NE(ply_error(ply + "property uchar x\nend_header\na").find("unsupported"),
+            std::string::npos);
+  EXPECT_NE(ply_error("ply\nformat ascii 1.0\n").find("binary_little_endian"), std::string::npos);
+  EXPECT_NE(ply_error("PLY\n").find("magic"), std::string::npos);
+  const PointCloudFile ok = ParsePly(ply + "property float x\nend_header\n\0\0\x80?"s, "ok.ply");
+  ASSERT_EQ(ok.points.size(), 1u);
+  EXPECT_EQ(ok.points[0][0], 1.0);
 }
 
 }  // namespace

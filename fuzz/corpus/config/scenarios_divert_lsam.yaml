@@ -1,0 +1,36 @@
+# Nominal LSAM descent with a scripted divert: at 500 m above the site (in the
+# approach) the flight software asks guidance to land 100 m cross-range
+# (North; the approach flies East). Guidance checks the divert against the
+# remaining delta-V, propellant and throttle, flies it, and the vertical
+# descent lands on the new site. summary.json lists the divert.
+# Run: trnsim run data/scenarios/divert_lsam.yaml --out run-divert
+name: divert_lsam
+seed: 1
+nav: {mode: perfect}
+vehicle: ../vehicles/lsam.yaml
+site: {lat_deg: 0.0, lon_deg: 23.5}
+gravity: {model: builtin}
+terrain:
+  base: ellipsoid
+  layers:
+    - procedural:
+        size_m: [24000, 24000]
+        resolution_m: 30
+        seed: 20261212
+        roughness: {rms_m: 2.0, reference_scale_m: 2000}
+orbit: {altitude_m: 100000, initial_phase_deg: 240}
+deorbit: {burn: impulsive, delta_v_mps: 18}
+pdi: {altitude_m: 19300}
+guidance:
+  rate_hz: 10
+  approach: {gate_height_m: 1200, gate_range_m: 2000, duration_s: 60, azimuth_deg: 90}
+  vertical_descent: {start_height_m: 97, deceleration_mps2: 0.1, touchdown_speed_mps: 0.8}
+targeting:
+  periapsis_altitude_m: 19000
+  ignition_throttle: 0.95
+  peak_throttle: 0.99
+sensors:
+  altimeter: {rate_hz: 5}
+  velocimeter: {rate_hz: 5}
+output: {rate_hz: 1, terrain_map_half_width_m: 12000, terrain_map_points: 97}
+divert: {at_height_m: 500, site_en_m: [0, 100]}

@@ -1,0 +1,35 @@
+# Nominal LSAM descent (REFERENCE.md: Fisher & Striepe, AAS 07-119): de-orbit
+# from a 100 km circular orbit, PDI at 19.3 km, approach gate at 1.2 km,
+# vertical descent from 97 m. Builtin gravity, procedural terrain at an
+# equatorial site. Run: trnsim run data/scenarios/nominal_lsam.yaml --out run-lsam
+name: nominal_lsam
+seed: 1
+nav: {mode: perfect}
+vehicle: ../vehicles/lsam.yaml
+site: {lat_deg: 0.0, lon_deg: 23.5}
+gravity: {model: builtin}
+terrain:
+  base: ellipsoid
+  layers:
+    - procedural:
+        size_m: [24000, 24000]
+        resolution_m: 30
+        seed: 20261212
+        roughness: {rms_m: 2.0, reference_scale_m: 2000}
+orbit: {altitude_m: 100000, initial_phase_deg: 240}
+deorbit: {burn: impulsive, delta_v_mps: 18}
+pdi: {altitude_m: 19300}
+guidance:
+  rate_hz: 10
+  approach: {gate_height_m: 1200, gate_range_m: 2000, duration_s: 60, azimuth_deg: 90}
+  vertical_descent: {start_height_m: 97, deceleration_mps2: 0.1, touchdown_speed_mps: 0.8}
+targeting:
+  periapsis_altitude_m: 19000
+  ignition_throttle: 0.95
+  peak_throttle: 0.99
+sensors:
+  altimeter: {rate_hz: 5}
+  velocimeter: {rate_hz: 5}
+output: {rate_hz: 1, terrain_map_half_width_m: 12000, terrain_map_points: 97}
+# The numbers this run is compared with in summary.json (REFERENCE.md, the LSAM).
+reference: {landed_mass_kg: 27155, descent_propellant_kg: 15129}
