@@ -31,8 +31,10 @@ AtomicOutputFile::~AtomicOutputFile() {
 
 void AtomicOutputFile::Commit() {
   out_.flush();
-  if (!out_) throw DataError(partial_, "write failed");
+  if (!out_) throw DataError(partial_, std::string("write failed: ") + std::strerror(errno));
   out_.close();
+  // close() writes what is still buffered: a full disk may show only here.
+  if (!out_) throw DataError(partial_, std::string("write failed: ") + std::strerror(errno));
   CommitFile(partial_, path_);
   committed_ = true;
 }

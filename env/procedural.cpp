@@ -1,5 +1,7 @@
 #include "env/procedural.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -8,6 +10,7 @@
 #include "core/config.h"
 #include "core/errors.h"
 #include "core/log.h"
+#include "core/memory.h"
 #include "core/rng.h"
 
 namespace trnsim {
@@ -263,7 +266,17 @@ ProceduralTerrainConfig LoadProceduralTerrainConfig(const ConfigNode& node) {
   node.Read("resolution_m", &cfg.resolution_m);
   node.CheckRange("resolution_m", cfg.resolution_m, 1e-3, 1e4);
   const double cells = (cfg.size_east_m / cfg.resolution_m) * (cfg.size_north_m / cfg.resolution_m);
-  if (cells > 1.0e8) node.Fail("resolution_m", "grid too large (more than 1e8 cells)");
+  if (cells > 1.0e8) {
+    node.Fail("resolution_m",
+              fmt::format("grid too large: {:.3g} cells would need {} (float32 heights); at most "
+                          "1e8 cells",
+                          cells, FormatBytes(4.0 * cells)));
+  }
+  {
+    const std::string too_big =
+        CheckMemoryBudget(4.0 * cells, fmt::format("{:.3g} cells of float32 heights", cells));
+    if (!too_big.empty()) node.Fail("resolution_m", "the grid " + too_big);
+  }
   if (size.minCoeff() < 2 * cfg.resolution_m) {
     node.Fail("resolution_m", "the grid needs at least 2 x 2 cells");
   }

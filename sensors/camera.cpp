@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "core/errors.h"
+#include "core/memory.h"
 #include "core/output.h"
 #include "render/gl_renderer.h"
 #include "render/raycast_renderer.h"
@@ -87,6 +88,21 @@ CameraConfig LoadCameraConfig(const ConfigNode& node) {
   node.CheckRange("rate_hz", c.rate_hz, 0.0, 1000.0, true);
   node.Read("width", &c.width);
   node.Read("height", &c.height);
+  // Limits: a frame holds about kCameraBytesPerPixel per pixel (the image,
+  // the depth map and the renderer's buffers); refuse what cannot be held.
+  {
+    constexpr double kCameraBytesPerPixel = 16.0;
+    const double bytes = kCameraBytesPerPixel * static_cast<double>(c.width) * c.height;
+    const std::string what =
+        fmt::format("{} x {} pixels at {} B a pixel", c.width, c.height, kCameraBytesPerPixel);
+    if ((c.width > 16384 || c.height > 16384) && c.width > 0 && c.height > 0) {
+      node.Fail(c.width > 16384 ? "width" : "height",
+                fmt::format("a frame of {} needs {}; at most 16384 pixels a side", what,
+                            FormatBytes(bytes)));
+    }
+    const std::string too_big = CheckMemoryBudget(bytes, what);
+    if (!too_big.empty()) node.Fail("width", "the camera " + too_big);
+  }
   node.CheckRange("width", c.width, 1, 16384);
   node.CheckRange("height", c.height, 1, 16384);
   const bool has_fov = node.Has("fov_deg");

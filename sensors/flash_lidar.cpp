@@ -1,9 +1,13 @@
 #include "sensors/flash_lidar.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+
+#include "core/memory.h"
 
 namespace trnsim {
 
@@ -35,6 +39,18 @@ FlashLidarConfig LoadFlashLidarConfig(const ConfigNode& node) {
     std::vector<double> res;
     node.Read("resolution", &res);
     if (res.size() != 2) node.Fail("resolution", "expected [cols, rows]");
+    // Limits: a frame holds about kLidarBytesPerBeam per beam (range, the
+    // points in S and M, times, the preview); refuse what cannot be held.
+    constexpr double kLidarBytesPerBeam = 64.0;
+    const double beams = std::abs(res[0]) * std::abs(res[1]);
+    const std::string what =
+        fmt::format("{:.0f} x {:.0f} beams at {} B a beam", res[0], res[1], kLidarBytesPerBeam);
+    if (res[0] > 8192 || res[1] > 8192) {
+      node.Fail("resolution", fmt::format("a frame of {} needs {}; at most 8192 beams a side", what,
+                                          FormatBytes(kLidarBytesPerBeam * beams)));
+    }
+    const std::string too_big = CheckMemoryBudget(kLidarBytesPerBeam * beams, what);
+    if (!too_big.empty()) node.Fail("resolution", "the flash LIDAR " + too_big);
     c.cols = ReadCount(node, "resolution", res[0], 1, 8192);
     c.rows = ReadCount(node, "resolution", res[1], 1, 8192);
   }

@@ -1,7 +1,9 @@
 #include "sensors/lidar_common.h"
 
+#include <fmt/format.h>
 #include <Eigen/Geometry>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -21,6 +23,17 @@ MountingConfig LoadMountingConfig(const ConfigNode& node) {
     node.Fail("rpy_deg", "angles must be finite and within [-360, 360] deg");
   }
   m.rpy_rad = rpy_deg * kDegToRad;
+  // +z_B is the thrust axis, up at touchdown: a boresight (+z_S) with a
+  // component along it looks at the sky for the whole final descent.
+  if (node.Has("rpy_deg")) {
+    const Eigen::Vector3d boresight_B = m.X_BS().linear() * Eigen::Vector3d::UnitZ();
+    if (boresight_B.z() > 1e-9) {
+      node.Fail("rpy_deg",
+                fmt::format("points the boresight {:.1f} deg from +z_B (the thrust axis, up at "
+                            "touchdown): the sensor would look at the sky (roll 180 looks down)",
+                            std::acos(std::clamp(boresight_B.z(), -1.0, 1.0)) * kRadToDeg));
+    }
+  }
   node.Finish();
   return m;
 }

@@ -164,7 +164,17 @@ nlohmann::json TargetingJson(const TargetingResult& t) {
 RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& out_dir,
                        const RunOptions& options) {
   const auto t_start = Clock::now();
-  std::filesystem::create_directories(out_dir);
+  {
+    std::error_code ec;
+    std::filesystem::create_directories(out_dir, ec);
+    if (ec || !std::filesystem::is_directory(out_dir)) {
+      throw DataError(out_dir, "cannot create the output folder: " +
+                                   (ec ? ec.message() : std::string("a file of that name exists")));
+    }
+    // summary.json marks a complete folder: a rerun removes it first and
+    // writes it last, so a rerun killed half-way never looks complete.
+    std::filesystem::remove(out_dir / "summary.json", ec);
+  }
   const std::filesystem::path log_partial = out_dir / "run.log.partial";
   SetLogFile(log_partial);
   struct LogCloser {
@@ -231,6 +241,17 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
                 {"lon_deg", sc.site_lon_rad * kRadToDeg},
                 {"terrain_height_m", site_h}};
 
+  // --- sensors (built before targeting, so that a bad sensor fails at once) ---
+  std::vector<std::unique_ptr<ScheduledModel>> models;
+  if (sc.sensors) {
+    ModelBuildContext ctx;
+    ctx.streams = &streams;
+    ctx.out_dir = out_dir;
+    models = MakeDefaultModelRegistry().MakeModels(*sc.sensors, ctx);
+  }
+  std::vector<ScheduledModel*> model_ptrs;
+  for (auto& m : models) model_ptrs.push_back(m.get());
+
   // --- targeting ---
   const auto t_target = Clock::now();
   {
@@ -285,17 +306,6 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
     throw ConfigError(sc.source, 0, "targeting",
                       "the gates cannot be met: " + summary.targeting.message);
   }
-
-  // --- sensors ---
-  std::vector<std::unique_ptr<ScheduledModel>> models;
-  if (sc.sensors) {
-    ModelBuildContext ctx;
-    ctx.streams = &streams;
-    ctx.out_dir = out_dir;
-    models = MakeDefaultModelRegistry().MakeModels(*sc.sensors, ctx);
-  }
-  std::vector<ScheduledModel*> model_ptrs;
-  for (auto& m : models) model_ptrs.push_back(m.get());
 
   // --- the flight ---
   const auto t_flight = Clock::now();

@@ -226,6 +226,10 @@ ScenarioConfig LoadScenario(const ConfigNode& root) {
   }
   if (root.Has("sensors")) {
     s.sensors = root.Child("sensors");
+    if (!s.sensors->IsMap() || s.sensors->Keys().empty()) {
+      root.Fail("sensors",
+                "expected a mapping of at least one sensor (name: {...}); omit the key for none");
+    }
   } else {
     root.MarkUsed("sensors");
   }
