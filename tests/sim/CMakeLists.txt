@@ -27,3 +27,6 @@ trnsim_add_test(sim_montecarlo SOURCES montecarlo_test.cpp LIBS trnsim::montecar
 trnsim_add_test(sim_mc_cli SOURCES mc_cli_test.cpp LIBS trnsim::core nlohmann_json::nlohmann_json
   LABELS e2e)
 target_compile_definitions(test_sim_mc_cli PRIVATE TRNSIM_CLI_PATH="$<TARGET_FILE:trnsim>")
+# --- kill-safety: trnsim run killed with SIGKILL, rerun into the same folder ---
+trnsim_add_test(sim_kill_safety SOURCES kill_safety_test.cpp LIBS trnsim::core LABELS e2e)
+target_compile_definitions(test_sim_kill_safety PRIVATE TRNSIM_CLI_PATH="$<TARGET_FILE:trnsim>")
