@@ -14,6 +14,7 @@ trnsim_add_test(lidar_cli SOURCES lidar_cli_test.cpp LIBS trnsim::sensors trnsim
 trnsim_add_test(render_site_cli SOURCES render_site_cli_test.cpp LIBS trnsim::core
   nlohmann_json::nlohmann_json LABELS e2e)
 # --- bad input across the readers (docs/robustness.md, one CLI call per row) ---
+# (e2e: 45 CLI runs, about 4 s of CPU; kept out of the sanitizer job's `unit` label)
 trnsim_add_test(bad_input_cli SOURCES bad_input_cli_test.cpp
-  LIBS trnsim::sensors trnsim::render trnsim::core)
+  LIBS trnsim::sensors trnsim::render trnsim::core LABELS e2e)
 target_compile_definitions(test_bad_input_cli PRIVATE TRNSIM_CLI_PATH="$<TARGET_FILE:trnsim>")
