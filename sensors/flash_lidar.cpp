@@ -42,7 +42,7 @@ FlashLidarConfig LoadFlashLidarConfig(const ConfigNode& node) {
     // Limits: a frame holds about kLidarBytesPerBeam per beam (range, the
     // points in S and M, times, the preview); refuse what cannot be held.
     constexpr double kLidarBytesPerBeam = 64.0;
-    const double beams = std::abs(res[0]) * std::abs(res[1]);
+    const double beams = std::max(res[0], 0.0) * std::max(res[1], 0.0);
     const std::string what =
         fmt::format("{:.0f} x {:.0f} beams at {} B a beam", res[0], res[1], kLidarBytesPerBeam);
     if (res[0] > 8192 || res[1] > 8192) {
