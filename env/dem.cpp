@@ -144,6 +144,20 @@ DemProduct ReadDem(const DemConfig& cfg) {
     throw DataError(path, "has no band " + std::to_string(cfg.band));
   }
   GDALRasterBand* band = ds->GetRasterBand(cfg.band);
+  {
+    // GDAL reads a whole block to give one row; a pixel-interleaved file
+    // holds every band in each block (a GeoTIFF may declare thousands).
+    int bx = 0, by = 0;
+    band->GetBlockSize(&bx, &by);
+    const char* il = ds->GetMetadataItem("INTERLEAVE", "IMAGE_STRUCTURE");
+    const double bands = (il && std::string(il) == "PIXEL") ? ds->GetRasterCount() : 1.0;
+    const double block_bytes = static_cast<double>(std::max(bx, 1)) * std::max(by, 1) *
+                               GDALGetDataTypeSizeBytes(band->GetRasterDataType()) * bands;
+    const std::string too_big = CheckMemoryBudget(
+        block_bytes, std::to_string(bx) + " x " + std::to_string(by) + " blocks of " +
+                         std::to_string(static_cast<long>(bands)) + " band(s)");
+    if (!too_big.empty()) throw DataError(path, "reading the raster " + too_big);
+  }
   double gt[6];
   if (ds->GetGeoTransform(gt) != CE_None) throw DataError(path, "has no georeferencing");
   if (gt[2] != 0.0 || gt[4] != 0.0) throw DataError(path, "rotated grids are not supported");

@@ -319,6 +319,13 @@ TEST(TerrainDem, HugeAllNoDataAndWildGeotransformsAreRefused) {
   // A longitude of 1e300 once made the unwrapping loop forever.
   WriteFileAtomically(dir / "far.vrt", Vrt(4, 4, "1e300, 1, 0, 2, 0, -1"));
   EXPECT_NE(DemError(dir / "far.vrt"), "no error");
+  // Found by fuzz_dem: an 8 x 8 GeoTIFF of 15000 pixel-interleaved bands made
+  // GDAL allocate a 4 GiB block to give one row of band 1.
+  ASSERT_EQ(setenv("TRNSIM_MEMORY_LIMIT_MB", "256", 1), 0);
+  const std::string bands =
+      DemError(testing::SourceDir() / "fuzz/corpus/dem/regression_pixel_interleaved_bands.tif");
+  ASSERT_EQ(unsetenv("TRNSIM_MEMORY_LIMIT_MB"), 0);
+  EXPECT_NE(bands.find("reading the raster needs"), std::string::npos) << bands;
   WriteFileAtomically(dir / "ok.vrt", Vrt(4, 4, "0, 1, 0, 2, 0, -1"));
   EXPECT_EQ(ReadDem(DemAt(dir / "ok.vrt")).raster.grid().cols, 4);
 }
