@@ -49,6 +49,9 @@ struct ImuMeasurement : MeasurementHeader {
   Eigen::Vector3d dtheta_B_rad = Eigen::Vector3d::Zero();      ///< angle increment over dt
   Eigen::Vector3d accel_sigma_mps2 = Eigen::Vector3d::Zero();  ///< white-noise 1-sigma
   Eigen::Vector3d gyro_sigma_radps = Eigen::Vector3d::Zero();  ///< white-noise 1-sigma
+  /// Attitude at the sample time: the commanded thrust axis, known onboard
+  /// (the 3DOF attitude above), for rotating f_B into M.
+  Eigen::Matrix3d R_MB = Eigen::Matrix3d::Identity();
 };
 
 struct AltimeterMeasurement : MeasurementHeader {

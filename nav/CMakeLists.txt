@@ -3,3 +3,6 @@ trnsim_add_library(nav
   nav_source.cpp
 )
 target_link_libraries(trnsim_nav PUBLIC trnsim::core)
+# --- filter: the navigation filter (nav_filter.h) and its EKF ---
+target_sources(trnsim_nav PRIVATE nav_filter.cpp ekf.cpp)
+target_link_libraries(trnsim_nav PUBLIC trnsim::env PRIVATE fmt::fmt)

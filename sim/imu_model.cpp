@@ -51,6 +51,7 @@ class ImuModel final : public ScheduledModel {
     last_ = std::make_pair(t, R_IB);
     ImuMeasurement m = imu_.CalcMeasurement(t, extras.f_B_mps2, w_B);
     m.sensor = name_;
+    m.R_MB = truth.R_MB;
     ++samples_;
     if (log_) {
       const ImuErrors& e = imu_.errors();

@@ -1,0 +1,171 @@
+#pragma once
+// The navigation filter of the flight software (scenario `nav: {mode:
+// filter}`): a NavSource that fuses the IMU, the altimeter, the velocimeter
+// and the terrain-relative fixes into the estimate guidance flies on. It knows
+// no simulator: it reads the measurements (core/measurement.h), the onboard
+// map and its own onboard gravity model, never truth.
+//
+// State (estimator `ekf`, nav/ekf.h), 17 components:
+//   p_MB_M (3), v_MB_M (3)                position and velocity in M
+//   b_a_B (3)                             accelerometer bias, in B
+//   b_alt, s_alt (2)                      altimeter bias [m] and scale factor
+//   b_vel_enu (3), s_vel_enu (3)          velocimeter bias [m/s] and scale factor per component
+// Propagation by the IMU's specific force, rotated to M by the attitude the
+// flight software commanded (ImuMeasurement::R_MB), with the onboard gravity
+// model (a lower degree than truth: its error enters as process noise), the
+// Coriolis and centrifugal terms of the rotating frame M. Without IMU samples
+// (the coasts) the specific force is zero.
+//
+// Updates, each gated on its normalised innovation squared (NIS = y' S^-1 y
+// against the chi-square quantile of gate_probability for its dimension):
+//   altimeter    slant range to the onboard map along dir_M from the estimated
+//                position (solved by marching along the beam). The map's local
+//                plane (normal n) is fitted over +-1 sigma of the horizontal
+//                estimate East and North; the terrain it leaves out (the centre
+//                height minus the mean of the four plane points) and map_sigma_m
+//                enter as noise. Jacobian (altimeter_terrain_slope, the
+//                default) through the plane, d r / d p = -n' / (n' d): the
+//                slopes give horizontal information (terrain-relative
+//                altimetry), which can lock onto a wrong terrain feature when
+//                the horizontal uncertainty spans several (on closed_loop_lsam
+//                two of eight seeds lock 200-350 m off where the descent enters
+//                the procedural terrain patch). Without it, along the local
+//                vertical u, -u' / (u' d), with the plane's height change over
+//                the horizontal 1-sigma as further noise: no lock, but the
+//                terrain errors, correlated from sample to sample, move the
+//                horizontal estimate through its correlation with the vertical,
+//                and guidance chases it (touchdown horizontal speeds near 2 m/s);
+//   velocimeter  the ENU velocity at the estimated position;
+//   trn          the camera position of a TrnFixMeasurement, with its covariance
+//                (the lever arm p_BS_B rotated by the last known attitude).
+// Every update, accepted or not, is kept in updates() with the reason of a
+// rejection (nav/updates.csv of a run).
+//
+// The initial knowledge (orbit determination) is handed to Initialize() by
+// the simulator, which draws the error from its own seeded streams; before
+// the first Initialize() the estimate is not valid. A second Initialize()
+// (a state-vector update) replaces position, velocity and their covariance
+// and keeps the sensor-bias estimates.
+//
+// Scenario block (every key optional; defaults below):
+//   nav:
+//     mode: filter
+//     estimator: ekf
+//     initial_knowledge: {along_track_m: 300, cross_track_m: 100, radial_m: 50, velocity_mps: 0.1}
+//     gravity_degree: 4                    # onboard gravity model (truth: the scenario's)
+//     gravity_noise_mps2: 3.0e-4           # white acceleration noise [m/s^2/sqrt(Hz)]: the
+//                                          # onboard gravity's missing degrees
+//     accel_bias_sigma_mps2: 2.94e-3       # prior (300 ug)
+//     accel_bias_walk_mps2_rts: 1.0e-4     # random walk of the estimated bias (absorbs scale
+//     factor) altimeter_bias_sigma_m: 0.5 altimeter_scale_sigma: 0.001 velocimeter_bias_sigma_mps:
+//     0.1 velocimeter_scale_sigma: 0.001 velocimeter_bias_walk_mps_rts: 0.0 map_sigma_m: 2.0 #
+//     vertical error of the onboard map (range update) altimeter_terrain_slope: true        #
+//     Jacobian through the map's plane (see below) gate_probability: 0.9999             # gate: NIS
+//     above this chi-square quantile is rejected
+
+#include <Eigen/Core>
+
+#include <map>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/config.h"
+#include "env/gravity.h"
+#include "env/terrain.h"
+#include "nav/nav_source.h"
+
+namespace trnsim {
+
+/// Scenario `nav.estimator`.
+enum class NavEstimator {
+  kEkf,       ///< extended Kalman filter (nav/ekf.h)
+  kSmoother,  ///< sliding-window fixed-lag smoother
+};
+std::string NavEstimatorToString(NavEstimator estimator);
+/// Inverse of NavEstimatorToString; returns false for an unknown name.
+bool StringToNavEstimator(std::string_view name, NavEstimator* estimator);
+
+/// Initial knowledge (orbit determination), 1-sigma, in the radial /
+/// along-track / cross-track frame of the state.
+struct InitialKnowledgeConfig {
+  double along_track_m = 300.0;
+  double cross_track_m = 100.0;
+  double radial_m = 50.0;
+  double velocity_mps = 0.1;  ///< per axis
+};
+
+/// Covariance of (p_MB_M, v_MB_M) for `k` at the state (p, v): radial along
+/// p, cross-track along p x v, along-track completing the right-handed frame.
+Eigen::Matrix<double, 6, 6> CalcInitialKnowledgeCovariance(const InitialKnowledgeConfig& k,
+                                                           const Eigen::Vector3d& p_MB_M,
+                                                           const Eigen::Vector3d& v_MB_M);
+
+struct NavFilterConfig {
+  NavEstimator estimator = NavEstimator::kEkf;
+  InitialKnowledgeConfig initial_knowledge;
+  int gravity_degree = 4;
+  double gravity_noise_mps2 = 3.0e-4;
+  double accel_bias_sigma_mps2 = 2.94e-3;
+  double accel_bias_walk_mps2_rts = 1.0e-4;
+  double altimeter_bias_sigma_m = 0.5;
+  double altimeter_scale_sigma = 0.001;
+  double velocimeter_bias_sigma_mps = 0.1;
+  double velocimeter_scale_sigma = 0.001;
+  double velocimeter_bias_walk_mps_rts = 0.0;
+  double map_sigma_m = 2.0;
+  /// Altimeter Jacobian through the map's plane (terrain-relative horizontal
+  /// information) instead of the local vertical.
+  bool altimeter_terrain_slope = true;
+  double gate_probability = 0.9999;
+};
+
+/// Reads and validates every key of `nav` except `mode` (ConfigError naming
+/// the key). `nav` is the scenario's `nav:` mapping; Finish() is the caller's.
+NavFilterConfig LoadNavFilterConfig(const ConfigNode& nav);
+/// The keys of `config` as the inside of a YAML flow mapping ("estimator:
+/// ekf, initial_knowledge: {...}, ..."), every value written back.
+std::string FormatNavFilterConfig(const NavFilterConfig& config);
+
+/// One measurement update, accepted or not.
+struct NavUpdateRecord {
+  double t_s = 0.0;
+  std::string type;    ///< altimeter, velocimeter, trn
+  std::string sensor;  ///< the measurement's sensor name
+  int dim = 0;         ///< innovation dimension (0 for an invalid measurement)
+  Eigen::Vector3d innovation = Eigen::Vector3d::Zero();  ///< first dim components used
+  double nis = 0.0;
+  bool accepted = false;
+  std::string reason;  ///< why rejected; empty when accepted
+};
+
+struct NavUpdateCounts {
+  long accepted = 0;
+  long rejected = 0;  ///< valid measurements refused (gate, geometry)
+  long invalid = 0;   ///< measurements flagged invalid by the sensor (dropouts)
+};
+
+class NavFilter : public NavSource {
+ public:
+  /// The knowledge at t_s: position, velocity and their covariance.
+  virtual void Initialize(double t_s, const Eigen::Vector3d& p_MB_M, const Eigen::Vector3d& v_MB_M,
+                          const Eigen::Matrix<double, 6, 6>& covariance) = 0;
+  virtual const std::vector<NavUpdateRecord>& updates() const = 0;
+  /// The full state (layout above) and its covariance at the filter's time.
+  virtual Eigen::VectorXd state() const = 0;
+  virtual Eigen::MatrixXd state_covariance() const = 0;
+  /// Accepted / rejected / invalid updates per type.
+  std::map<std::string, NavUpdateCounts> CountUpdates() const;
+};
+
+/// The estimator of `config`. The references must outlive the filter.
+std::unique_ptr<NavFilter> MakeNavFilter(const NavFilterConfig& config,
+                                         const GravityModel& onboard_gravity,
+                                         const TerrainSource& onboard_map);
+
+/// Quantile of chi-square(dof) at `probability` (exact for dof 1 to 3, the
+/// Wilson-Hilferty approximation above).
+double CalcChiSquareQuantile(int dof, double probability);
+
+}  // namespace trnsim

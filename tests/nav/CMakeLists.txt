@@ -1,0 +1,3 @@
+# tests for nav/.
+# --- filter: the EKF on synthetic measurements, its configuration ---
+trnsim_add_test(nav_ekf SOURCES ekf_test.cpp LIBS trnsim::nav trnsim::env)
