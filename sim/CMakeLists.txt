@@ -2,6 +2,7 @@
 # targeter, scenario runner and recorder.
 trnsim_add_library(sim
   dispersion.cpp
+  faults.cpp
   flight.cpp
   flight_software.cpp
   imu_model.cpp

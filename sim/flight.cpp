@@ -157,7 +157,9 @@ class Flight {
          const std::function<void(const FlightSample&)>& recorder,
          const std::function<void(const NavEstimate&, const SimState&, FlightPhase)>&
              estimate_recorder,
-         const std::function<void(double, FlightPhase)>& progress)
+         const std::function<void(double, FlightPhase)>& progress,
+         const std::function<void(FlightPhase, double, const SimState&)>& phase_listener,
+         const FaultConfig& faults)
       : world_(world),
         veh_(*world.vehicle),
         L_(*world.landing_frame),
@@ -168,6 +170,8 @@ class Flight {
         recorder_(recorder),
         estimate_recorder_(estimate_recorder),
         progress_(progress),
+        phase_listener_(phase_listener),
+        faults_(faults),
         y_(y0),
         guidance_(gcfg_, L_, world.site_height_m, *world.guidance_gravity, MakeLimits(veh_)),
         perfect_(MakePerfectNav(nav_error)),
@@ -204,6 +208,9 @@ class Flight {
     fsw_.set_estimate_listener([this](const NavEstimate& e) {
       if (estimate_recorder_) estimate_recorder_(e, y_, phase_);
     });
+    // The onboard propellant bookkeeping: the integral of the commanded mass
+    // flow, which the simulated engine follows exactly, so the state's mass.
+    fsw_.set_mass_source([this] { return y_[6]; });
   }
 
   FlightResult Run(const FlightPlan& plan);
@@ -287,6 +294,7 @@ class Flight {
     stats_.start_s = t_;
     stats_.delta_v_mps = y_[7];
     stats_.propellant_kg = y_[6];
+    if (phase_listener_) phase_listener_(p, t_, y_);
     fsw_.StartPhase(p, t_);
   }
   void EndPhase() {
@@ -349,6 +357,7 @@ class Flight {
     KinematicState at_tick = k;
     at_tick.t = tick;
     for (Measurement& meas : m->Update(tick, at_tick, extras, ctx)) {
+      if (!faults_.empty()) ApplyFaults(faults_, ts - pdi_t_, &meas);
       fsw_.bus().Publish(std::move(meas));
     }
   }
@@ -439,6 +448,9 @@ class Flight {
   const std::function<void(const FlightSample&)>& recorder_;
   const std::function<void(const NavEstimate&, const SimState&, FlightPhase)>& estimate_recorder_;
   const std::function<void(double, FlightPhase)>& progress_;
+  const std::function<void(FlightPhase, double, const SimState&)>& phase_listener_;
+  const FaultConfig& faults_;
+  double pdi_t_ = std::numeric_limits<double>::quiet_NaN();
 
   FlightResult res_;
   PhaseStats stats_;
@@ -507,6 +519,7 @@ FlightResult Flight::Run(const FlightPlan& plan) {
   if (auto r = CoastToPdi()) return *r;
   EndPhase();
   RecordEvent("pdi");
+  pdi_t_ = t_;
 
   // --- braking ------------------------------------------------------------
   BeginPhase(FlightPhase::kBraking);
@@ -732,7 +745,7 @@ FlightResult FlightSimulator::Fly(const FlightPlan& plan) {
   DescentGuidanceConfig gcfg = guidance_config_;
   gcfg.braking_duration_s = plan.braking_duration_s;
   Flight flight(world_, gcfg, options_, y0_, models_, nav_, nav_error_, divert_, recorder_,
-                estimate_recorder_, progress_);
+                estimate_recorder_, progress_, phase_listener_, faults_);
   return flight.Run(plan);
 }
 

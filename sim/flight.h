@@ -52,6 +52,7 @@
 #include "guidance/phase.h"
 #include "nav/nav_source.h"
 #include "render/ray_caster.h"
+#include "sim/faults.h"
 #include "sim/integrator.h"
 #include "sim/scheduler.h"
 #include "sim/vehicle.h"
@@ -242,6 +243,15 @@ class FlightSimulator {
       std::function<void(const NavEstimate&, const SimState& truth, FlightPhase)> recorder) {
     estimate_recorder_ = std::move(recorder);
   }
+  /// Called at the start of every phase with the truth state, before the
+  /// flight software starts the phase (the recorder's hook; the runner hands
+  /// the navigation filter its initial knowledge there).
+  void set_phase_listener(
+      std::function<void(FlightPhase, double t_s, const SimState& truth)> listener) {
+    phase_listener_ = std::move(listener);
+  }
+  /// Sensor faults applied to the published measurements (sim/faults.h).
+  void set_faults(const FaultConfig& faults) { faults_ = faults; }
   /// Flies perfect navigation with a constant knowledge error (estimate minus
   /// truth, in M): sim/perfect_nav.h. Ignored when a nav source is set.
   void set_nav_error(const Eigen::Vector3d& dp_M, const Eigen::Vector3d& dv_M) {
@@ -276,6 +286,8 @@ class FlightSimulator {
   std::function<void(const NavEstimate&, const SimState&, FlightPhase)> estimate_recorder_;
   std::function<void(const FlightSample&)> recorder_;
   std::function<void(double, FlightPhase)> progress_;
+  std::function<void(FlightPhase, double, const SimState&)> phase_listener_;
+  FaultConfig faults_;
 };
 
 }  // namespace trnsim

@@ -35,12 +35,14 @@ void FlightSoftware::StartPhase(FlightPhase phase, double t_s) {
   phase_ = phase;
   phase_end_reached_ = false;
   estimate_ = nav_.CalcEstimate(t_s);
+  if (mass_source_ && !(estimate_.mass_kg > 0.0)) estimate_.mass_kg = mass_source_();
   guidance_.StartPhase(phase, estimate_);
 }
 
 GuidanceCommand FlightSoftware::Step(double t_s) {
   bus_.DeliverUpTo(static_cast<int64_t>(std::floor(t_s * 1e6)));
   estimate_ = nav_.CalcEstimate(t_s);
+  if (mass_source_ && !(estimate_.mass_kg > 0.0)) estimate_.mass_kg = mass_source_();
   if (listener_) listener_(estimate_);
   const double h_site = guidance_.CalcHeightAboveSite(estimate_.p_MB_M);
   if (pending_divert_ && (phase_ == FlightPhase::kBraking || phase_ == FlightPhase::kApproach) &&

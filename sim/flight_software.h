@@ -36,6 +36,9 @@ class FlightSoftware {
   void set_estimate_listener(std::function<void(const NavEstimate&)> listener) {
     listener_ = std::move(listener);
   }
+  /// The onboard mass, for estimates that carry none (a navigation filter
+  /// estimates no mass; perfect navigation copies it).
+  void set_mass_source(std::function<double()> mass) { mass_source_ = std::move(mass); }
   /// Asks for a divert to site_en_L once the estimated height above the site
   /// falls through at_height_m (braking or approach).
   void RequestDivertAt(double at_height_m, const Eigen::Vector2d& site_en_L);
@@ -69,6 +72,7 @@ class FlightSoftware {
   const TerrainSource& onboard_map_;
   MeasurementBus bus_;
   std::function<void(const NavEstimate&)> listener_;
+  std::function<double()> mass_source_;
   FlightPhase phase_ = FlightPhase::kOrbit;
   NavEstimate estimate_;
   bool phase_end_reached_ = false;

@@ -3,8 +3,12 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <Eigen/Cholesky>
+
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <sstream>
 
@@ -14,6 +18,7 @@
 #include "env/dem.h"
 #include "env/gravity.h"
 #include "env/onboard_map.h"
+#include "nav/nav_filter.h"
 #include "render/embree_scene.h"
 #include "render/ray_march.h"
 #include "render/terrain_map.h"
@@ -115,6 +120,48 @@ class EstimateWriter {
 
  private:
   AtomicOutputFile file_;
+};
+
+// nav/updates.csv: every measurement update of the navigation filter.
+void WriteUpdates(const std::filesystem::path& path, const std::vector<NavUpdateRecord>& updates) {
+  AtomicOutputFile file(path);
+  file.stream() << "t_s,type,sensor,dim,innovation_1,innovation_2,innovation_3,nis,accepted,"
+                   "reason\n";
+  for (const NavUpdateRecord& u : updates) {
+    std::string row = fmt::format("{:.6f},{},{},{}", u.t_s, u.type, u.sensor, u.dim);
+    for (int k = 0; k < 3; ++k) row += "," + (k < u.dim ? FormatDouble(u.innovation[k]) : "");
+    row += "," + (u.dim > 0 ? FormatDouble(u.nis) : "");
+    row += u.accepted ? ",1," : ",0,";
+    std::string reason = u.reason;
+    for (char& c : reason) {
+      if (c == ',') c = ';';
+    }
+    file.stream() << row << reason << "\n";
+  }
+  file.Commit();
+}
+
+// Running statistics of the estimate against truth (the recorder's side).
+struct NavScore {
+  double nees_sum = 0.0;
+  long nees_count = 0;
+  NavEstimate last;
+  SimState last_truth = SimState::Zero();
+  bool have_last = false;
+  void Add(const NavEstimate& e, const SimState& truth) {
+    last = e;
+    last_truth = truth;
+    have_last = true;
+    if (!e.valid) return;
+    Eigen::Matrix<double, 6, 1> err;
+    err << e.p_MB_M - truth.head<3>(), e.v_MB_M - truth.segment<3>(3);
+    const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(e.covariance);
+    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0.0)) return;
+    const double nees = err.dot(ldlt.solve(err));
+    if (!std::isfinite(nees)) return;
+    nees_sum += nees;
+    ++nees_count;
+  }
 };
 
 std::unique_ptr<TerrainSource> MakeOnboardMap(const ScenarioConfig& sc, const TerrainSource& truth,
@@ -306,10 +353,39 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
   TrajectoryWriter traj(out_dir / "trajectory.csv", L, *terrain);
   sim.set_recorder([&](const FlightSample& s) { traj.Append(s); });
   EstimateWriter estimates(out_dir / "nav" / "estimate.csv");
+  NavScore nav_score;
   sim.set_estimate_recorder([&](const NavEstimate& e, const SimState& truth, FlightPhase phase) {
     estimates.Append(e, truth, phase);
+    nav_score.Add(e, truth);
   });
+  // The navigation filter: its onboard gravity model, and the initial
+  // knowledge drawn from the run's streams at the start of the orbit and,
+  // as a state-vector update from the ground, of the descent coast.
+  std::unique_ptr<GravityModel> nav_gravity;
+  std::unique_ptr<NavFilter> filter;
+  Rng knowledge_rng = streams.Stream("nav_initial_knowledge");
+  if (sc.nav_mode == NavMode::kFilter) {
+    nav_gravity = MakeGravityModel(sc.gravity.spec,
+                                   std::min(sc.nav_filter.gravity_degree, gravity->degree()));
+    filter = MakeNavFilter(sc.nav_filter, *nav_gravity, *onboard_map);
+    spdlog::info("navigation: {} on {}", NavEstimatorToString(sc.nav_filter.estimator),
+                 nav_gravity->description());
+    sim.set_nav_source(filter.get());
+    sim.set_phase_listener([&](FlightPhase phase, double t, const SimState& y) {
+      if (phase != FlightPhase::kOrbit && phase != FlightPhase::kDescentCoast) return;
+      const Eigen::Vector3d p = y.head<3>();
+      const Eigen::Vector3d v = y.segment<3>(3);
+      const Eigen::Matrix<double, 6, 6> P =
+          CalcInitialKnowledgeCovariance(sc.nav_filter.initial_knowledge, p, v);
+      const Eigen::Matrix<double, 6, 6> C = P.llt().matrixL();
+      Eigen::Matrix<double, 6, 1> n;
+      for (int k = 0; k < 6; ++k) n[k] = knowledge_rng.Normal();
+      const Eigen::Matrix<double, 6, 1> e = C * n;
+      filter->Initialize(t, p + e.head<3>(), v + e.tail<3>(), P);
+    });
+  }
   if (sc.divert) sim.set_divert(*sc.divert);
+  if (!sc.faults.empty()) sim.set_faults(sc.faults);
   auto last_progress = Clock::now();
   if (options.progress_period_s > 0) {
     sim.set_progress([&](double t, FlightPhase phase) {
@@ -325,6 +401,7 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
   const FlightResult& fr = summary.flight;
   traj.Commit();
   estimates.Commit();
+  if (filter) WriteUpdates(out_dir / "nav" / "updates.csv", filter->updates());
   for (auto& m : models) m->Finish();
   WriteTerrainMap(*terrain, L, sc.output.terrain_map_half_width_m, sc.output.terrain_map_points,
                   out_dir / "terrain_map.csv");
@@ -423,6 +500,30 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
   nlohmann::json sensors = nlohmann::json::object();
   for (const auto& m : models) sensors[m->name()] = {{"samples", m->samples()}};
   js["sensors"] = sensors;
+  if (filter) {
+    nlohmann::json nav;
+    nav["mode"] = NavModeToString(sc.nav_mode);
+    nav["estimator"] = NavEstimatorToString(sc.nav_filter.estimator);
+    // The estimate error of the flight software's last estimate (at or just
+    // before touchdown), estimate minus truth at the estimate's time.
+    double dp = std::numeric_limits<double>::quiet_NaN(), dv = dp;
+    if (nav_score.have_last) {
+      dp = (nav_score.last.p_MB_M - nav_score.last_truth.head<3>()).norm();
+      dv = (nav_score.last.v_MB_M - nav_score.last_truth.segment<3>(3)).norm();
+    }
+    nav[td ? "touchdown_position_error_m" : "final_position_error_m"] = Num(dp);
+    nav[td ? "touchdown_velocity_error_mps" : "final_velocity_error_mps"] = Num(dv);
+    nav["nees_mean"] = nav_score.nees_count > 0
+                           ? Num(nav_score.nees_sum / static_cast<double>(nav_score.nees_count))
+                           : nlohmann::json(nullptr);
+    nav["nees_dim"] = 6;
+    nlohmann::json ups = nlohmann::json::object();
+    for (const auto& [type, c] : filter->CountUpdates()) {
+      ups[type] = {{"accepted", c.accepted}, {"rejected", c.rejected}, {"invalid", c.invalid}};
+    }
+    nav["updates"] = ups;
+    js["nav"] = nav;
+  }
   WriteFileAtomically(out_dir / "summary.json", js.dump(2) + "\n");
 
   summary.wall_time_s = Seconds(t_start, Clock::now());

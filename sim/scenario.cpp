@@ -61,10 +61,7 @@ ScenarioConfig LoadScenario(const ConfigNode& root) {
     if (!StringToNavMode(mode, &s.nav_mode)) {
       n.Fail("mode", "unknown navigation mode '" + mode + "' (perfect, filter)");
     }
-    if (s.nav_mode == NavMode::kFilter) {
-      n.Fail("mode",
-             "mode 'filter' needs a navigation filter, and this build has none; use mode: perfect");
-    }
+    s.nav_filter = LoadNavFilterConfig(n);  // nav/nav_filter.h (the filter's keys)
     n.Finish();
   }
   {
@@ -96,6 +93,11 @@ ScenarioConfig LoadScenario(const ConfigNode& root) {
     s.divert = r;
   } else {
     root.MarkUsed("divert");
+  }
+  if (root.Has("faults")) {
+    s.faults = LoadFaultConfig(root.Child("faults"));
+  } else {
+    root.MarkUsed("faults");
   }
   // Vehicle: a path or an inline mapping.
   root.Require("vehicle");
@@ -228,6 +230,21 @@ ScenarioConfig LoadScenario(const ConfigNode& root) {
     s.sensors = root.Child("sensors");
   } else {
     root.MarkUsed("sensors");
+  }
+  if (s.nav_mode == NavMode::kFilter) {
+    // The filter propagates on the IMU: a scenario without one cannot fly it.
+    bool imu = false;
+    if (s.sensors) {
+      for (const std::string& key : s.sensors->Keys()) {
+        std::string type = key;
+        s.sensors->FindScalar(key + ".type", &type);
+        imu |= type == "imu";
+      }
+    }
+    if (!imu) {
+      root.Child("nav").Fail("mode",
+                             "mode 'filter' propagates on the IMU: add an imu under sensors:");
+    }
   }
   {
     const ConfigNode o = root.Child("output");
@@ -389,8 +406,12 @@ std::string FormatResolvedScenario(const ScenarioConfig& s) {
   const auto& t = s.targeting;
   std::string out;
   out += fmt::format("# Resolved configuration of {} (every value, defaults included)\n", s.source);
-  out += fmt::format("name: {}\nseed: {}\nrun_index: {}\nnav: {{mode: {}}}\n", s.name, s.seed,
-                     s.run_index, NavModeToString(s.nav_mode));
+  out += fmt::format("name: {}\nseed: {}\nrun_index: {}\n", s.name, s.seed, s.run_index);
+  if (s.nav_mode == NavMode::kFilter) {
+    out += "nav: {mode: filter, " + FormatNavFilterConfig(s.nav_filter) + "}\n";
+  } else {
+    out += fmt::format("nav: {{mode: {}}}\n", NavModeToString(s.nav_mode));
+  }
   if (s.onboard_map.dem.empty()) {
     out +=
         fmt::format("onboard_map: {{spacing_m: {}, bias_sigma_m: {}, noise_sigma_m: {}}}\n",
@@ -477,6 +498,7 @@ std::string FormatResolvedScenario(const ScenarioConfig& s) {
       FormatDouble(s.flight.max_flight_time_s),
       FormatDouble(s.flight.max_touchdown_vertical_speed_mps),
       FormatDouble(s.flight.max_touchdown_horizontal_speed_mps));
+  out += FormatFaultConfig(s.faults);
   if (s.reference) {
     std::string fields;
     if (s.reference->landed_mass_kg) {

@@ -5,9 +5,11 @@
 //
 //   name: nominal_lsam
 //   seed: 1                      # RNG streams (core/rng.h)
-//   nav: {mode: perfect}         # the flight software's navigation source (nav/nav_source.h)
+//   nav: {mode: perfect}         # the flight software's navigation source (nav/nav_source.h;
+//                                # mode: filter with the keys of nav/nav_filter.h)
 //   onboard_map: {spacing_m: 60, noise_sigma_m: 0}   # env/onboard_map.h; or {dem: PATH}
 //   divert: {at_height_m: 500, site_en_m: [0, 100]}   # optional (sim/flight.h)
+//   faults: {altimeter_dropout: {from_s: 100, to_s: 200}}   # optional (sim/faults.h)
 //   vehicle: ../vehicles/lsam.yaml
 //   site: {lat_deg: 0.0, lon_deg: 23.5}
 //   gravity: {model: builtin, degree: -1, targeting_degree: 8}   # point-mass | builtin | PATH.cof
@@ -36,6 +38,8 @@
 #include "env/onboard_map.h"
 #include "env/terrain_stack.h"
 #include "guidance/descent_guidance.h"
+#include "nav/nav_filter.h"
+#include "sim/faults.h"
 #include "sim/flight.h"
 #include "sim/targeter.h"
 #include "sim/vehicle.h"
@@ -66,8 +70,10 @@ struct ScenarioConfig {
   uint64_t seed = 1;
   uint64_t run_index = 0;
   NavMode nav_mode = NavMode::kPerfect;
+  NavFilterConfig nav_filter;  ///< mode filter: the estimator and its models
   OnboardMapConfig onboard_map;
   std::optional<DivertRequest> divert;
+  FaultConfig faults;  ///< sensor faults (sim/faults.h); none by default
   std::filesystem::path vehicle_path;
   VehicleConfig vehicle;
   double site_lat_rad = 0.0;

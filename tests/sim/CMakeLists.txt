@@ -27,3 +27,7 @@ trnsim_add_test(sim_montecarlo SOURCES montecarlo_test.cpp LIBS trnsim::montecar
 trnsim_add_test(sim_mc_cli SOURCES mc_cli_test.cpp LIBS trnsim::core nlohmann_json::nlohmann_json
   LABELS e2e)
 target_compile_definitions(test_sim_mc_cli PRIVATE TRNSIM_CLI_PATH="$<TARGET_FILE:trnsim>")
+# --- nav: the closed loop on the navigation filter ---
+trnsim_add_test(sim_closed_loop SOURCES closed_loop_test.cpp LIBS trnsim::core nlohmann_json::nlohmann_json
+  LABELS e2e)
+trnsim_add_test(sim_faults SOURCES faults_test.cpp LIBS trnsim::sim)
