@@ -6,7 +6,9 @@ Reads RUN_DIR/trajectory.csv (required), events.json (or summary.json's
 "events"), sensors/altimeter.csv, sensors/velocimeter.csv and terrain_map.csv
 (each optional: a missing input gives a plot that says so) and writes
 RUN_DIR/plots/{altitude,altimeter,velocimeter_horizontal,velocimeter_vertical,
-topo_map}.png, each saved to NAME.partial.png and renamed.
+topo_map}.png, each saved to NAME.partial.png and renamed; a run on the
+navigation filter (nav/estimate.csv with a covariance) also gets
+plots/nav_errors.png (each estimate-error component with its +-3 sigma).
 Exit codes: 0 done, 2 malformed input (message on stderr), 3 numpy/matplotlib missing.
 """
 
@@ -258,6 +260,47 @@ def plot_topo_map(run_dir, traj, plots_dir):
     save(fig, plots_dir, "topo_map")
 
 
+NAV_COMPONENTS = [
+    ("err_px_m", "px_3sigma_m", "x [m]"), ("err_py_m", "py_3sigma_m", "y [m]"),
+    ("err_pz_m", "pz_3sigma_m", "z [m]"), ("err_vx_mps", "vx_3sigma_mps", "vx [m/s]"),
+    ("err_vy_mps", "vy_3sigma_mps", "vy [m/s]"), ("err_vz_mps", "vz_3sigma_mps", "vz [m/s]"),
+]
+
+
+def plot_nav_errors(run_dir, events, plots_dir):
+    # Only runs whose estimate has a covariance (the navigation filter).
+    path = os.path.join(run_dir, "nav", "estimate.csv")
+    if not os.path.exists(path):
+        return
+    required = ["t_s", "valid"] + [c for e, s, _ in NAV_COMPONENTS for c in (e, s)]
+    est = read_csv(path, required, text_columns=("phase",))
+    valid = est["valid"] > 0.5
+    if not np.any(valid) or not np.any(est["px_3sigma_m"][valid] > 0):
+        return
+    # From a minute before PDI (the powered descent) when there is one.
+    t0 = est["t_s"][valid][0]
+    for name, t in events:
+        if name == "pdi":
+            t0 = max(t0, t - 60.0)
+    keep = valid & (est["t_s"] >= t0)
+    t = est["t_s"][keep]
+    fig, axes = plt.subplots(3, 2, figsize=(11, 9), sharex=True)
+    for k, (e, s, label) in enumerate(NAV_COMPONENTS):
+        ax = axes[k % 3][k // 3]
+        ax.fill_between(t, -est[s][keep], est[s][keep], color="C0", alpha=0.2, label="EKF +-3 sigma")
+        ax.plot(t, est[e][keep], color="C0", lw=0.8, label="EKF error")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+        mark_events(ax, events, t[0], t[-1], label=(k % 3 == 0))
+        if k == 0:
+            ax.legend(loc="lower left", fontsize=7)
+    for ax in axes[2]:
+        ax.set_xlabel("t [s]")
+    fig.suptitle("Navigation error (estimate minus truth, in M) and its 3-sigma bounds")
+    fig.tight_layout()
+    save(fig, plots_dir, "nav_errors")
+
+
 def main():
     if len(sys.argv) != 2:
         fail("usage: report_plots.py RUN_DIR")
@@ -273,6 +316,7 @@ def main():
     plot_altimeter(run_dir, events, plots_dir)
     plot_velocimeter(run_dir, events, plots_dir)
     plot_topo_map(run_dir, traj, plots_dir)
+    plot_nav_errors(run_dir, events, plots_dir)
 
 
 if __name__ == "__main__":

@@ -236,20 +236,34 @@ std::string Ekf::CalcRangeToMap(const Eigen::Vector3d& p, const Eigen::Vector3d&
     double rough = 0.0;
     bool ok = false;
   };
+  // Least-squares plane through the 3 x 3 grid of heights at 0, +-b East
+  // and North; the residuals' RMS is the terrain the plane leaves out.
   auto plane_at = [&](const Geodetic& g) {
     Plane pl;
     const double r_lat = E.CalcSurfaceRadius(g.lat_rad);
     const double dlat = bn / r_lat, dlon = be / (r_lat * std::max(std::cos(g.lat_rad), 1e-6));
-    const double he = map_.CalcHeight(g.lat_rad, g.lon_rad + dlon);
-    const double hw = map_.CalcHeight(g.lat_rad, g.lon_rad - dlon);
-    const double hn = map_.CalcHeight(g.lat_rad + dlat, g.lon_rad);
-    const double hs = map_.CalcHeight(g.lat_rad - dlat, g.lon_rad);
-    const double h0 = map_.CalcHeight(g.lat_rad, g.lon_rad);
-    if (!std::isfinite(he + hw + hn + hs + h0)) return pl;
-    const Eigen::Vector3d n_enu =
-        Eigen::Vector3d(-(he - hw) / (2.0 * be), -(hn - hs) / (2.0 * bn), 1.0).normalized();
+    double h[3][3];
+    double mean = 0.0, ge = 0.0, gn = 0.0;
+    for (int a = -1; a <= 1; ++a) {
+      for (int c = -1; c <= 1; ++c) {
+        const double v = map_.CalcHeight(g.lat_rad + c * dlat, g.lon_rad + a * dlon);
+        if (!std::isfinite(v)) return pl;
+        h[a + 1][c + 1] = v;
+        mean += v / 9.0;
+        ge += a * v / (6.0 * be);
+        gn += c * v / (6.0 * bn);
+      }
+    }
+    double ss = 0.0;
+    for (int a = -1; a <= 1; ++a) {
+      for (int c = -1; c <= 1; ++c) {
+        const double r = h[a + 1][c + 1] - (mean + ge * a * be + gn * c * bn);
+        ss += r * r;
+      }
+    }
+    const Eigen::Vector3d n_enu = Eigen::Vector3d(-ge, -gn, 1.0).normalized();
     pl.n_M = E.CalcRotationEnu(g.lat_rad, g.lon_rad) * n_enu;
-    pl.rough = h0 - 0.25 * (he + hw + hn + hs);
+    pl.rough = std::sqrt(ss / 6.0);
     pl.ok = true;
     return pl;
   };
@@ -319,7 +333,15 @@ void Ekf::ProcessAltimeter(const AltimeterMeasurement& m) {
   H(0, kBalt) = 1.0;
   H(0, kSalt) = r;
   Eigen::Matrix<double, 1, 1> R;
-  double var_h = config_.map_sigma_m * config_.map_sigma_m + rough * rough;
+  // The residual terrain error repeats from one sample to the next while the
+  // ground track moves less than the horizontal uncertainty between them:
+  // count it once per such stretch (its variance times the samples in it).
+  const Eigen::Vector3d v_enu = R_ME.transpose() * x_.segment<3>(kV);
+  const double dt_alt = last_altimeter_t_ < t_ ? t_ - last_altimeter_t_ : 0.0;
+  last_altimeter_t_ = t_;
+  const double moved = v_enu.head<2>().norm() * dt_alt;
+  const double repeats = std::clamp(std::max(sigma_e, sigma_n) / std::max(moved, 1e-3), 1.0, 100.0);
+  double var_h = config_.map_sigma_m * config_.map_sigma_m + repeats * rough * rough;
   if (!config_.altimeter_terrain_slope && n_enu.z() > 0.0) {
     const double se = n_enu.x() / n_enu.z() * sigma_e, sn = n_enu.y() / n_enu.z() * sigma_n;
     var_h += se * se + sn * sn;

@@ -47,10 +47,10 @@ class Ekf final : public NavFilter {
   /// Slant range from p_MB_M along the unit direction dir_M to the onboard
   /// map, and the outward normal in M of the map's plane there, fitted over
   /// +-baseline_e_m East and +-baseline_n_m North (at least the map's post
-  /// spacing). With
-  /// `roughness_m`, also the height of the map at the intersection minus the
-  /// mean of the four baseline points: the terrain the plane does not
-  /// describe. Returns an empty string on success, else why there is no range.
+  /// spacing), by least squares through the 3 x 3 grid of heights at 0 and
+  /// +-baseline. With `roughness_m`, also the RMS of the fit's residuals: the
+  /// terrain the plane does not describe. Returns an empty string on success, else why there is no
+  /// range.
   std::string CalcRangeToMap(const Eigen::Vector3d& p_MB_M, const Eigen::Vector3d& dir_M,
                              double baseline_e_m, double baseline_n_m, double* range_m,
                              Eigen::Vector3d* normal_M, double* roughness_m = nullptr) const;
@@ -87,6 +87,7 @@ class Ekf final : public NavFilter {
   double imu_t_ = -1.0e300;
   double imu_dt_ = 0.0;
   Eigen::Vector3d accel_density_ = Eigen::Vector3d::Zero();  ///< white-noise density per axis
+  double last_altimeter_t_ = -1.0e300;
   std::vector<NavUpdateRecord> updates_;
 };
 

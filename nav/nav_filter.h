@@ -20,9 +20,10 @@
 // against the chi-square quantile of gate_probability for its dimension):
 //   altimeter    slant range to the onboard map along dir_M from the estimated
 //                position (solved by marching along the beam). The map's local
-//                plane (normal n) is fitted over +-1 sigma of the horizontal
-//                estimate East and North; the terrain it leaves out (the centre
-//                height minus the mean of the four plane points) and map_sigma_m
+//                plane (normal n) is fitted by least squares to the 3 x 3 grid
+//                of map heights at 0 and +-1 sigma of the horizontal estimate
+//                East and North; the RMS of the fit's residuals (the terrain the
+//                plane leaves out: the linearisation error) and map_sigma_m
 //                enter as noise. Jacobian (altimeter_terrain_slope, the
 //                default) through the plane, d r / d p = -n' / (n' d): the
 //                slopes give horizontal information (terrain-relative
