@@ -30,3 +30,7 @@ target_compile_definitions(test_sim_mc_cli PRIVATE TRNSIM_CLI_PATH="$<TARGET_FIL
 # --- kill-safety: trnsim run killed with SIGKILL, rerun into the same folder ---
 trnsim_add_test(sim_kill_safety SOURCES kill_safety_test.cpp LIBS trnsim::core LABELS e2e)
 target_compile_definitions(test_sim_kill_safety PRIVATE TRNSIM_CLI_PATH="$<TARGET_FILE:trnsim>")
+# --- nav: the closed loop on the navigation filter ---
+trnsim_add_test(sim_closed_loop SOURCES closed_loop_test.cpp LIBS trnsim::core nlohmann_json::nlohmann_json
+  LABELS e2e)
+trnsim_add_test(sim_faults SOURCES faults_test.cpp LIBS trnsim::sim)
