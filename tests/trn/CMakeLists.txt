@@ -1,0 +1,2 @@
+# tests for trn/.
+trnsim_add_test(trn_registration SOURCES registration_test.cpp LIBS trnsim::trn)
