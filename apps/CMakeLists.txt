@@ -34,3 +34,7 @@ file(READ ${CMAKE_CURRENT_SOURCE_DIR}/mc_plots.py TRNSIM_MC_SCRIPT)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS mc_plots.py)
 configure_file(mc_script.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/apps/mc_script.h @ONLY)
 target_link_libraries(trnsim PRIVATE trnsim::montecarlo)
+
+# --- trn: trnsim trn register|map|fix ---
+target_sources(trnsim PRIVATE cmd_trn.cpp)
+target_link_libraries(trnsim PRIVATE trnsim::trn)

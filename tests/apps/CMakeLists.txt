@@ -13,3 +13,5 @@ trnsim_add_test(lidar_cli SOURCES lidar_cli_test.cpp LIBS trnsim::sensors trnsim
 # --- render on the README's example site and along a scenario (slow) ---
 trnsim_add_test(render_site_cli SOURCES render_site_cli_test.cpp LIBS trnsim::core
   nlohmann_json::nlohmann_json LABELS e2e)
+# --- trn: map, register, fix ---
+trnsim_add_test(trn_cli SOURCES trn_cli_test.cpp LIBS trnsim::render nlohmann_json::nlohmann_json)
