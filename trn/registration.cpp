@@ -6,8 +6,10 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <opencv2/calib3d.hpp>
@@ -196,6 +198,55 @@ double SubPixel(float a, float b, float c) {
   return std::clamp(0.5 * (a - c) / d, -0.5, 0.5);
 }
 
+// Two nearest neighbours by Hamming distance (binary descriptors, rows of
+// bytes) and Lowe's ratio test; calls add(query, train) for each accepted
+// match. A plain loop over 64-bit words with hardware popcount: OpenCV's
+// BFMatcher pays a traced call per descriptor pair.
+template <int kWords, typename Add>
+__attribute__((target("popcnt"))) void MatchHammingWords(const std::vector<uint64_t>& q, int nq,
+                                                         const std::vector<uint64_t>& t, int nt,
+                                                         double ratio, const Add& add) {
+  for (int i = 0; i < nq; ++i) {
+    const uint64_t* a = &q[static_cast<size_t>(i) * kWords];
+    int best = 1 << 30, second = 1 << 30, best_j = -1;
+    for (int j = 0; j < nt; ++j) {
+      const uint64_t* b = &t[static_cast<size_t>(j) * kWords];
+      int d = 0;
+      for (int k = 0; k < kWords; ++k) d += std::popcount(a[k] ^ b[k]);
+      if (d < second) {
+        if (d < best) {
+          second = best;
+          best = d;
+          best_j = j;
+        } else {
+          second = d;
+        }
+      }
+    }
+    if (best_j >= 0 && best < ratio * second) add(i, best_j);
+  }
+}
+
+template <typename Add>
+void MatchHamming(const cv::Mat& query, const cv::Mat& train, double ratio, const Add& add) {
+  const int bytes = query.cols;
+  const int words = bytes <= 32 ? 4 : 8;
+  TRNSIM_DEMAND(bytes <= 64 && train.cols == bytes);
+  auto pack = [&](const cv::Mat& d) {
+    std::vector<uint64_t> w(static_cast<size_t>(d.rows) * words, 0);
+    for (int r = 0; r < d.rows; ++r) {
+      std::memcpy(&w[static_cast<size_t>(r) * words], d.ptr<uchar>(r), bytes);
+    }
+    return w;
+  };
+  const std::vector<uint64_t> q = pack(query), t = pack(train);
+  if (words == 4) {
+    MatchHammingWords<4>(q, query.rows, t, train.rows, ratio, add);
+  } else {
+    MatchHammingWords<8>(q, query.rows, t, train.rows, ratio, add);
+  }
+}
+
 }  // namespace
 
 // ------------------------------------------------------------ enum strings ---
@@ -236,6 +287,8 @@ void RegistrationConfig::Validate() const {
   if (threads < 0) fail("threads", "must be >= 0");
   if (max_image_features < 50) fail("max_image_features", "must be >= 50");
   if (max_map_features < 50) fail("max_map_features", "must be >= 50");
+  if (orb_max_image_features < 50) fail("orb_max_image_features", "must be >= 50");
+  if (orb_max_map_features < 50) fail("orb_max_map_features", "must be >= 50");
   if (!(ratio_test > 0 && ratio_test < 1)) fail("ratio_test", "must be in (0, 1)");
   if (!(ransac_threshold_px > 0)) fail("ransac_threshold_px", "must be > 0");
   if (ransac_max_iterations < 10) fail("ransac_max_iterations", "must be >= 10");
@@ -366,7 +419,8 @@ struct ImageRegistrar::Impl {
   const Features& MapFeatures(RegistrationMethod m) {
     auto it = map_features.find(m);
     if (it == map_features.end()) {
-      it = map_features.emplace(m, Detect(m, map.u8, cfg.max_map_features)).first;
+      const int n = m == RegistrationMethod::kOrb ? cfg.orb_max_map_features : cfg.max_map_features;
+      it = map_features.emplace(m, Detect(m, map.u8, n)).first;
     }
     return it->second;
   }
@@ -376,7 +430,9 @@ struct ImageRegistrar::Impl {
                             const RegistrationPrior& prior, Eigen::Matrix3d* H, int* matches,
                             int* inliers) {
     const Features& mf = MapFeatures(m);
-    const Features fi = Detect(m, img.u8, cfg.max_image_features);
+    const Features fi =
+        Detect(m, img.u8,
+               m == RegistrationMethod::kOrb ? cfg.orb_max_image_features : cfg.max_image_features);
     if (fi.keypoints.size() < static_cast<size_t>(cfg.min_inliers)) {
       return fmt::format("too few features in the image ({})", fi.keypoints.size());
     }
@@ -404,17 +460,22 @@ struct ImageRegistrar::Impl {
     }
     cv::Mat md(static_cast<int>(idx.size()), mf.descriptors.cols, mf.descriptors.type());
     for (size_t k = 0; k < idx.size(); ++k) mf.descriptors.row(idx[k]).copyTo(md.row(int(k)));
-    const int norm = m == RegistrationMethod::kSift ? cv::NORM_L2 : cv::NORM_HAMMING;
-    cv::BFMatcher matcher(norm);
-    std::vector<std::vector<cv::DMatch>> knn;
-    matcher.knnMatch(fi.descriptors, md, knn, 2);
     std::vector<cv::Point2f> from, to;
-    for (const auto& k : knn) {
-      if (k.size() < 2) continue;
-      if (k[0].distance < cfg.ratio_test * k[1].distance) {
-        from.push_back(fi.keypoints[k[0].queryIdx].pt);
-        to.push_back(mf.keypoints[idx[k[0].trainIdx]].pt);
+    auto add = [&](int q, int t) {
+      from.push_back(fi.keypoints[q].pt);
+      to.push_back(mf.keypoints[idx[t]].pt);
+    };
+    if (m == RegistrationMethod::kSift) {
+      cv::BFMatcher matcher(cv::NORM_L2);
+      std::vector<std::vector<cv::DMatch>> knn;
+      matcher.knnMatch(fi.descriptors, md, knn, 2);
+      for (const auto& k : knn) {
+        if (k.size() == 2 && k[0].distance < cfg.ratio_test * k[1].distance) {
+          add(k[0].queryIdx, k[0].trainIdx);
+        }
       }
+    } else {
+      MatchHamming(fi.descriptors, md, cfg.ratio_test, add);
     }
     *matches = static_cast<int>(from.size());
     if (*matches < cfg.min_inliers) {

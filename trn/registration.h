@@ -75,8 +75,10 @@ struct RegistrationConfig {
   /// OpenCV threads while registering (cv::setNumThreads); 1 = one core.
   int threads = 1;
   // --- feature family ---
-  int max_image_features = 3000;
+  int max_image_features = 3000;  ///< AKAZE and SIFT
   int max_map_features = 20000;
+  int orb_max_image_features = 1500;  ///< ORB (its matching dominates its time)
+  int orb_max_map_features = 12000;
   double ratio_test = 0.8;
   double ransac_threshold_px = 4.0;  ///< in map pixels
   int ransac_max_iterations = 5000;
