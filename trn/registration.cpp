@@ -518,6 +518,7 @@ struct ImageRegistrar::Impl {
 
   struct Hypothesis {
     double theta = 0, scale = 1, ncc = -2;
+    double significance = -1e300;  ///< ncc * template edge: ~ ncc * sqrt(samples)
     Eigen::Vector2d center_map_px = Eigen::Vector2d::Zero();
   };
 
@@ -548,7 +549,7 @@ struct ImageRegistrar::Impl {
         const double sc = s * (fix / fx);
         int a = static_cast<int>(std::floor(sc * std::min(imgA.cols, imgA.rows) / (c + sn)));
         a = std::min(a, std::min(mapA.cols, mapA.rows) - 4);
-        if (a < 12) continue;
+        if (a < 32) continue;  // small templates give spurious peaks
         // Template: the image rotated and scaled about its centre into an a x a canvas.
         const Eigen::Vector2d ci = Center(imgA.size());
         const double tc = 0.5 * (a - 1);
@@ -579,7 +580,8 @@ struct ImageRegistrar::Impl {
         double vmax;
         cv::Point loc;
         cv::minMaxLoc(R, nullptr, &vmax, nullptr, &loc);
-        if (!std::isfinite(vmax) || vmax <= best.ncc) continue;
+        // Ranked by significance: a small template reaches a high NCC by chance.
+        if (!std::isfinite(vmax) || vmax * a <= best.significance) continue;
         double dx = 0, dy = 0;
         if (loc.x > 0 && loc.x < R.cols - 1)
           dx = SubPixel(R.at<float>(loc.y, loc.x - 1), R.at<float>(loc.y, loc.x),
@@ -589,6 +591,7 @@ struct ImageRegistrar::Impl {
                         R.at<float>(loc.y + 1, loc.x));
         const double mx = region.x + loc.x + dx + tc, my = region.y + loc.y + dy + tc;
         best.ncc = vmax;
+        best.significance = vmax * a;
         best.theta = th;
         best.scale = s;
         best.center_map_px = {(mx + 0.5) * fx - 0.5, (my + 0.5) * fy - 0.5};
@@ -667,13 +670,18 @@ struct ImageRegistrar::Impl {
       sb.push_back(a.scale * std::pow(cfg.coarse_scale_step, k / 6.0));
     }
     Hypothesis b = SearchSimilarity(img.f, fB, tb, sb, a.center_map_px, 2.5 * fA + 2);
-    if (b.ncc < a.ncc - 0.1) b = a;
+    // Level B's peaks are lower (finer detail); it falls back to level A (and a
+    // wider first search) only when it finds nothing.
+    const bool fallback = b.ncc < 0.15;
+    if (fallback) b = a;
     *H = Translation(b.center_map_px.x(), b.center_map_px.y()) * Similarity(b.theta, b.scale) *
          Translation(-ci.x(), -ci.y());
     // Residual error at the image corners: rotation and scale steps of level B.
     const double radius = 0.5 * std::hypot(img.f.cols, img.f.rows);
     const double e =
-        radius * (step / 12.0 + (std::pow(cfg.coarse_scale_step, 1.0 / 12.0) - 1)) + 2.0 * fB;
+        fallback
+            ? radius * (step / 2.0 + (std::sqrt(cfg.coarse_scale_step) - 1)) + 2.0 * fA
+            : radius * (step / 12.0 + (std::pow(cfg.coarse_scale_step, 1.0 / 12.0) - 1)) + 2.0 * fB;
     *first_search_px = std::max(cfg.fine_search_px, int(std::ceil(e)) + 2);
     return "";
   }
