@@ -40,3 +40,6 @@ if(MPI_C_FOUND)
 else()
   message(STATUS "trnsim: MPI not found; trnsim mc runs without MPI")
 endif()
+# --- trn: terrain-relative navigation fixes as a scheduled model ---
+target_sources(trnsim_sim PRIVATE trn_model.cpp)
+target_link_libraries(trnsim_sim PUBLIC trnsim::trn)

@@ -10,6 +10,7 @@
 #include "sensors/sensor_log.h"
 #include "sensors/velocimeter.h"
 #include "sim/camera_model.h"
+#include "sim/trn_model.h"
 #include "sim/imu_model.h"
 #include "sim/lidar_models.h"
 #include "sim/scheduler.h"
@@ -134,6 +135,7 @@ ScheduledModelRegistry MakeDefaultModelRegistry() {
   RegisterCameraModel(&r);  // sim/camera_model.h
   RegisterLidarModels(&r);  // sim/lidar_models.h
   RegisterImuModel(&r);     // sim/imu_model.h
+  RegisterTrnModel(&r);     // sim/trn_model.h
   return r;
 }
 

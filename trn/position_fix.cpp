@@ -95,6 +95,7 @@ void FixConfig::Validate() const {
   if (!(prior_sigma_count > 0)) throw ConfigError("", 0, "prior_sigma_count", "must be > 0");
   if (!(min_pixel_sigma_px > 0)) throw ConfigError("", 0, "min_pixel_sigma_px", "must be > 0");
   if (!(map_sigma_px >= 0)) throw ConfigError("", 0, "map_sigma_px", "must be >= 0");
+  if (!(min_scale > 0)) throw ConfigError("", 0, "min_scale", "must be > 0");
 }
 
 PositionFixer::PositionFixer(const MapDatabase& map, FixConfig config)
@@ -160,7 +161,7 @@ Eigen::Matrix3d PositionFixer::CalcPriorHomography(const PinholeCamera& camera, 
   return E / E(2, 2);
 }
 
-PositionFix PositionFixer::CalcFix(const GrayImage& image, const PinholeCamera& camera,
+PositionFix PositionFixer::CalcFix(const GrayImage& image_in, const PinholeCamera& camera_in,
                                    const Pose& X_MC_prior) {
   const auto t0 = std::chrono::steady_clock::now();
   PositionFix fix;
@@ -171,17 +172,65 @@ PositionFix PositionFixer::CalcFix(const GrayImage& image, const PinholeCamera& 
   };
   bool ok = false;
   RegistrationPrior prior;
-  prior.H_map_image = CalcPriorHomography(camera, X_MC_prior, &ok);
+  prior.H_map_image = CalcPriorHomography(camera_in, X_MC_prior, &ok);
   if (!ok) {
     fix.reason = "the prior view does not see the map";
     return done();
+  }
+  // An image much finer than the map is reduced by an integer box filter
+  // first (intrinsics scaled with it), so that the registration sees
+  // >= min_scale map px per image px.
+  PinholeCamera camera = camera_in;
+  GrayImage reduced;
+  const GrayImage* image = &image_in;
+  {
+    double w;
+    const Eigen::Vector2d c(0.5 * (camera.width - 1), 0.5 * (camera.height - 1));
+    const Eigen::Matrix3d& H = prior.H_map_image;
+    const Eigen::Vector3d q = H * Eigen::Vector3d(c.x(), c.y(), 1.0);
+    w = q.z();
+    const Eigen::Vector2d m = q.head<2>() / w;
+    const Eigen::Matrix2d J = (H.topLeftCorner<2, 2>() - m * H.block<1, 2>(2, 0)) / w;
+    const double s = std::sqrt(std::abs(J.determinant()));
+    const int k = s < config_.min_scale ? static_cast<int>(std::ceil(config_.min_scale / s)) : 1;
+    fix.downsample = k;
+    if (k > 1) {
+      reduced.width = image_in.width / k;
+      reduced.height = image_in.height / k;
+      reduced.pixels.assign(static_cast<size_t>(reduced.width) * reduced.height, 0.0f);
+      for (int r = 0; r < reduced.height; ++r) {
+        for (int cc = 0; cc < reduced.width; ++cc) {
+          double sum = 0;
+          for (int dr = 0; dr < k; ++dr) {
+            for (int dc = 0; dc < k; ++dc) {
+              sum +=
+                  image_in.pixels[static_cast<size_t>(r * k + dr) * image_in.width + cc * k + dc];
+            }
+          }
+          reduced.pixels[static_cast<size_t>(r) * reduced.width + cc] =
+              static_cast<float>(sum / (k * k));
+        }
+      }
+      image = &reduced;
+      camera.width = reduced.width;
+      camera.height = reduced.height;
+      camera.fx /= k;
+      camera.fy /= k;
+      camera.cx = (camera.cx + 0.5) / k - 0.5;
+      camera.cy = (camera.cy + 0.5) / k - 0.5;
+      prior.H_map_image = CalcPriorHomography(camera, X_MC_prior, &ok);
+      if (!ok) {
+        fix.reason = "the prior view does not see the map";
+        return done();
+      }
+    }
   }
   prior.has_homography = true;
   prior.has_center = true;
   prior.center_in_map_px =
       ApplyHomography(prior.H_map_image, {0.5 * (camera.width - 1), 0.5 * (camera.height - 1)});
   prior.center_sigma_px = config_.prior_sigma_m / map_.config().gsd_m;
-  fix.registration = registrar_.Register(image, prior);
+  fix.registration = registrar_.Register(*image, prior);
   if (!fix.registration.ok()) {
     fix.reason = "registration failed: " + fix.registration.reason;
     return done();
@@ -274,6 +323,7 @@ std::string PositionFix::ToJson(const LandingFrame& L, const Eigen::Vector3d& pr
   j["method"] = RegistrationMethodToString(registration.method);
   j["inliers"] = registration.inliers;
   j["points"] = points;
+  j["downsample"] = downsample;
   j["score"] = registration.score;
   j["residual_rms_px"] = residual_rms_px;
   j["runtime_ms"] = runtime_ms;

@@ -7,7 +7,8 @@
 //    the homography H_prior (image -> map) the registration starts from, and
 //    the prior position's 1-sigma (prior_sigma_m, horizontal) gives the search
 //    radius in map pixels.
-// 2. Registration (trn/registration.h) with that prior.
+// 2. Registration (trn/registration.h) with that prior; an image finer than
+//    min_scale map px per image px is first reduced by an integer box filter.
 // 3. Position: each correspondence of the final fit gives a terrain point P_i
 //    (map pixel -> latitude, longitude, DEM height -> M) and an image ray
 //    (pixel -> undistorted normalized coordinates n_i, Brown-Conrady as in
@@ -64,6 +65,9 @@ struct FixConfig {
   double prior_sigma_count = 3.0;
   double min_pixel_sigma_px = 0.3;
   double map_sigma_px = 0.25;
+  /// Below this many map px per image px (from the prior), the image is
+  /// reduced by the integer factor ceil(min_scale / scale) first.
+  double min_scale = 0.5;
   /// Throws ConfigError naming the field.
   void Validate() const;
 };
@@ -75,6 +79,7 @@ struct PositionFix {
   Eigen::Vector3d p_MC_M = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
   Eigen::Matrix3d cov_p_M = Eigen::Matrix3d::Constant(std::numeric_limits<double>::quiet_NaN());
   int points = 0;                ///< correspondences used
+  int downsample = 1;            ///< integer reduction of the image before registering
   double residual_rms_px = 0.0;  ///< reprojection RMS [image px]
   double runtime_ms = 0.0;       ///< prior + registration + solve
 

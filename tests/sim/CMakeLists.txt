@@ -27,3 +27,5 @@ trnsim_add_test(sim_montecarlo SOURCES montecarlo_test.cpp LIBS trnsim::montecar
 trnsim_add_test(sim_mc_cli SOURCES mc_cli_test.cpp LIBS trnsim::core nlohmann_json::nlohmann_json
   LABELS e2e)
 target_compile_definitions(test_sim_mc_cli PRIVATE TRNSIM_CLI_PATH="$<TARGET_FILE:trnsim>")
+# --- trn: the TRN model along nominal_lsam_trn ---
+trnsim_add_test(sim_trn_model SOURCES trn_model_test.cpp LIBS trnsim::sim LABELS e2e)

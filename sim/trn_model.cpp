@@ -1,0 +1,317 @@
+#include "sim/trn_model.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <vector>
+
+#include "core/errors.h"
+#include "core/output.h"
+#include "env/sun.h"
+#include "sensors/camera.h"
+#include "trn/map_database.h"
+#include "trn/position_fix.h"
+
+namespace trnsim {
+
+namespace {
+
+struct TrnMapSpec {
+  Eigen::Vector2d center_m = Eigen::Vector2d::Zero();  ///< east, north in L
+  Eigen::Vector2d size_m = Eigen::Vector2d(10000, 10000);
+  double gsd_m = 12.0;
+};
+
+struct TrnModelConfig {
+  CameraConfig camera;
+  std::set<FlightPhase> phases;
+  double max_height_m = 8000.0;
+  double min_height_m = 500.0;
+  double sun_az_rad = 90.0 * kDegToRad;
+  double sun_el_rad = 20.0 * kDegToRad;
+  Eigen::Vector2d map_sun_offset_rad = Eigen::Vector2d::Zero();
+  trn::RegistrationMethod method = trn::RegistrationMethod::kAuto;
+  double prior_sigma_m = 100.0;
+  std::vector<TrnMapSpec> maps;
+  std::filesystem::path map_cache;
+};
+
+struct LoadedMap {
+  std::unique_ptr<trn::MapDatabase> map;
+  std::unique_ptr<trn::PositionFixer> fixer;
+};
+
+class TrnModel final : public ScheduledModel {
+ public:
+  TrnModel(std::string name, TrnModelConfig config, std::filesystem::path out_dir, Rng rng)
+      : name_(std::move(name)),
+        cfg_(std::move(config)),
+        rng_(rng),
+        period_(SimTime::PeriodOfRate(cfg_.camera.rate_hz)),
+        out_dir_(std::move(out_dir)) {}
+
+  std::string name() const override { return name_; }
+  SimTime period() const override { return period_; }
+  bool RunsInPhase(FlightPhase phase) const override { return cfg_.phases.count(phase) > 0; }
+
+  std::vector<Measurement> Update(SimTime t, const KinematicState& truth,
+                                  const TruthExtras& /*extras*/, const ModelContext& ctx) override {
+    if (ctx.terrain == nullptr || ctx.landing_frame == nullptr || ctx.ray_caster == nullptr) {
+      return {};
+    }
+    const double h = ctx.terrain->CalcHeightAboveTerrain(truth.p_MB_M);
+    if (!(h <= cfg_.max_height_m && h >= cfg_.min_height_m)) return {};
+    const LandingFrame& L = *ctx.landing_frame;
+    EnsureMaps(*ctx.terrain, L);
+    const Ellipsoid& e = L.ellipsoid();
+    const Geodetic g = e.CalcGeodetic(truth.p_MB_M);
+    if (camera_ == nullptr) {
+      frame_ = std::make_unique<LandingFrame>(g.lat_rad, g.lon_rad);
+      const CameraBackendChoice choice{CameraBackend::kRayCast,
+                                       "trn model: ray cast on the run's scene"};
+      camera_ = std::make_unique<Camera>(
+          cfg_.camera,
+          MakeCameraRenderer(cfg_.camera, choice, *ctx.terrain, *frame_, nullptr, ctx.ray_caster),
+          *ctx.terrain, *frame_, choice);
+    }
+    // Truth side: the frame (nadir view, as the camera model).
+    const LandingFrame local(g.lat_rad, g.lon_rad, e);
+    const Eigen::Vector3d& rpy = cfg_.camera.mounting.rpy_rad;
+    const Pose X_MC =
+        local.X_ML() * MakeViewPoseInL(local.ToL(truth.p_MB_M), rpy[0], rpy[1], rpy[2]);
+    const Eigen::Vector3d to_sun_M = CalcSunDirectionFromAzEl(L, cfg_.sun_az_rad, cfg_.sun_el_rad);
+    const CameraFrame f = camera_->CalcFrame(X_MC, to_sun_M, t, &rng_);
+    // The prior pose: truth moved by the modelled navigation error.
+    Pose X_MC_prior = X_MC;
+    const Eigen::Vector3d err_L(rng_.Normal(0.0, cfg_.prior_sigma_m),
+                                rng_.Normal(0.0, cfg_.prior_sigma_m),
+                                rng_.Normal(0.0, 0.25 * cfg_.prior_sigma_m));
+    X_MC_prior.translation() += L.R_ML() * err_L;
+
+    TrnFixMeasurement m;
+    m.sensor = name_;
+    m.t = t;
+    m.R_MS = X_MC.linear();
+    m.p_BS_B = cfg_.camera.mounting.p_BC_B;
+    m.method = trn::RegistrationMethodToString(cfg_.method);
+    trn::PositionFix fix;
+    if (!f.valid) {
+      m.reason = "no frame: " + f.flag;
+    } else {
+      trn::PositionFixer* fixer = ChooseFixer(X_MC, h);
+      if (fixer == nullptr) {
+        m.reason = "no map covers the view";
+      } else {
+        trn::GrayImage img;
+        img.width = f.dn.width;
+        img.height = f.dn.height;
+        img.pixels.assign(f.dn.pixels.begin(), f.dn.pixels.end());
+        fix = fixer->CalcFix(img, ToPinhole(f.intrinsics), X_MC_prior);
+        m.method = trn::RegistrationMethodToString(fix.registration.method);
+        m.inliers = fix.registration.inliers;
+        m.score = fix.registration.score;
+        if (fix.valid) {
+          m.valid = true;
+          m.p_MS_M = fix.p_MC_M;
+          m.cov_p_M = fix.cov_p_M;
+        } else {
+          m.reason = fix.reason;
+        }
+      }
+    }
+    WriteRow(t, m, L.ToL(X_MC.translation()), L, fix.runtime_ms);
+    return {m};
+  }
+
+  void Finish() override {
+    if (index_) index_->Commit();
+  }
+
+  long samples() const override { return frames_; }
+
+ private:
+  static trn::PinholeCamera ToPinhole(const CameraIntrinsics& K) {
+    trn::PinholeCamera c;
+    c.width = K.width;
+    c.height = K.height;
+    c.fx = K.fx;
+    c.fy = K.fy;
+    c.cx = K.cx;
+    c.cy = K.cy;
+    c.k1 = K.distortion.k1;
+    c.k2 = K.distortion.k2;
+    c.k3 = K.distortion.k3;
+    c.p1 = K.distortion.p1;
+    c.p2 = K.distortion.p2;
+    return c;
+  }
+
+  void EnsureMaps(const TerrainSource& terrain, const LandingFrame& L) {
+    if (!maps_.empty()) return;
+    for (size_t i = 0; i < cfg_.maps.size(); ++i) {
+      const TrnMapSpec& s = cfg_.maps[i];
+      trn::MapConfig mc;
+      const Geodetic c = L.GeodeticOfL({s.center_m.x(), s.center_m.y(), 0.0});
+      mc.center_lat_rad = c.lat_rad;
+      mc.center_lon_rad = c.lon_rad;
+      mc.size_east_m = s.size_m.x();
+      mc.size_north_m = s.size_m.y();
+      mc.gsd_m = s.gsd_m;
+      mc.sun_azimuth_rad = cfg_.sun_az_rad + cfg_.map_sun_offset_rad.x();
+      mc.sun_elevation_rad = cfg_.sun_el_rad + cfg_.map_sun_offset_rad.y();
+      mc.photometry = cfg_.camera.photometry;
+      LoadedMap lm;
+      const std::filesystem::path dir =
+          cfg_.map_cache.empty() ? std::filesystem::path()
+                                 : cfg_.map_cache / fmt::format("{}_map{}_{}m", name_, i, s.gsd_m);
+      if (!dir.empty() && std::filesystem::exists(dir / "map.json")) {
+        trn::MapDatabase cached = trn::ReadMapDatabase(dir);
+        const trn::MapConfig& cc = cached.config();
+        if (std::abs(cc.center_lat_rad - mc.center_lat_rad) < 1e-12 &&
+            std::abs(cc.center_lon_rad - mc.center_lon_rad) < 1e-12 && cc.gsd_m == mc.gsd_m &&
+            cc.size_east_m == mc.size_east_m && cc.size_north_m == mc.size_north_m &&
+            std::abs(cc.sun_azimuth_rad - mc.sun_azimuth_rad) < 1e-9 &&
+            std::abs(cc.sun_elevation_rad - mc.sun_elevation_rad) < 1e-9) {
+          lm.map = std::make_unique<trn::MapDatabase>(std::move(cached));
+          spdlog::info("{}: map {} ({} m/px) from the cache {}", name_, i, s.gsd_m, dir.string());
+        }
+      }
+      if (!lm.map) {
+        spdlog::info("{}: rendering map {} ({:.0f} x {:.0f} m at {} m/px)", name_, i, s.size_m.x(),
+                     s.size_m.y(), s.gsd_m);
+        lm.map = std::make_unique<trn::MapDatabase>(trn::RenderMapDatabase(terrain, mc));
+        if (!dir.empty()) trn::WriteMapDatabase(*lm.map, dir);
+      }
+      trn::FixConfig fc;
+      fc.registration.method = cfg_.method;
+      fc.prior_sigma_m = cfg_.prior_sigma_m;
+      lm.fixer = std::make_unique<trn::PositionFixer>(*lm.map, fc);
+      maps_.push_back(std::move(lm));
+    }
+  }
+
+  // The map whose GSD is closest (in ratio) to the image's at nadir among
+  // those covering the nadir point with half the footprint around it.
+  trn::PositionFixer* ChooseFixer(const Pose& X_MC, double h) {
+    const double gsd_img = h * 2.0 * std::tan(0.5 * cfg_.camera.fov_rad) / cfg_.camera.width;
+    const double half_footprint_m = 0.5 * gsd_img * cfg_.camera.width;
+    trn::PositionFixer* best = nullptr;
+    double best_d = 1e300;
+    for (LoadedMap& lm : maps_) {
+      const Eigen::Vector2d px = lm.map->CalcPixelOfPoint(X_MC.translation());
+      const double margin = 0.5 * half_footprint_m / lm.map->config().gsd_m;
+      if (px.x() < margin || px.y() < margin || px.x() > lm.map->grid().cols - 1 - margin ||
+          px.y() > lm.map->grid().rows - 1 - margin)
+        continue;
+      const double d = std::abs(std::log(gsd_img / lm.map->config().gsd_m));
+      if (d < best_d) {
+        best_d = d;
+        best = lm.fixer.get();
+      }
+    }
+    return best;
+  }
+
+  void WriteRow(SimTime t, const TrnFixMeasurement& m, const Eigen::Vector3d& truth_L,
+                const LandingFrame& L, double runtime_ms) {
+    ++frames_;
+    if (out_dir_.empty()) return;
+    if (!index_) {
+      index_ = std::make_unique<AtomicOutputFile>(out_dir_ / "sensors" / (name_ + ".csv"));
+      index_->stream() << "t_s,status,method,fix_e_m,fix_n_m,fix_u_m,truth_e_m,truth_n_m,"
+                          "truth_u_m,sigma_e_m,sigma_n_m,sigma_u_m,inliers,score,runtime_ms\n";
+    }
+    Eigen::Vector3d p = Eigen::Vector3d::Constant(std::nan(""));
+    Eigen::Vector3d s = p;
+    if (m.valid) {
+      p = L.ToL(m.p_MS_M);
+      s = (L.R_ML().transpose() * m.cov_p_M * L.R_ML()).diagonal().cwiseSqrt();
+    }
+    index_->stream() << fmt::format(
+        "{:.6f},{},{},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{},{:.4f},"
+        "{:.1f}\n",
+        t.seconds(), m.valid ? "ok" : "failed", m.method, p.x(), p.y(), p.z(), truth_L.x(),
+        truth_L.y(), truth_L.z(), s.x(), s.y(), s.z(), m.inliers, m.score, runtime_ms);
+    if (!m.valid) spdlog::debug("{}: t = {:.1f} s failed: {}", name_, t.seconds(), m.reason);
+  }
+
+  std::string name_;
+  TrnModelConfig cfg_;
+  Rng rng_;
+  SimTime period_;
+  std::filesystem::path out_dir_;
+  std::vector<LoadedMap> maps_;
+  std::unique_ptr<LandingFrame> frame_;
+  std::unique_ptr<Camera> camera_;
+  std::unique_ptr<AtomicOutputFile> index_;
+  long frames_ = 0;
+};
+
+}  // namespace
+
+void RegisterTrnModel(ScheduledModelRegistry* registry) {
+  registry->Register(
+      "trn",
+      [](const std::string& name, const ConfigNode& cfg,
+         const ModelBuildContext& ctx) -> std::unique_ptr<ScheduledModel> {
+        cfg.MarkUsed("type");
+        cfg.Require("camera");
+        TrnModelConfig c;
+        if (cfg.HasMap("camera")) {
+          c.camera = LoadCameraConfig(cfg.Child("camera"));
+        } else {
+          std::filesystem::path camera_path;
+          cfg.ReadPath("camera", &camera_path);
+          c.camera = LoadCameraConfigFile(camera_path);
+        }
+        ReadModelRate(cfg, &c.camera.rate_hz);
+        c.phases = ReadModelPhases(cfg, {"braking", "approach"});
+        cfg.Read("max_height_m", &c.max_height_m);
+        cfg.CheckPositive("max_height_m", c.max_height_m);
+        cfg.Read("min_height_m", &c.min_height_m);
+        cfg.CheckRange("min_height_m", c.min_height_m, 0.0, c.max_height_m);
+        cfg.ReadDegrees("sun_azimuth_deg", &c.sun_az_rad);
+        cfg.ReadDegrees("sun_elevation_deg", &c.sun_el_rad);
+        cfg.CheckRange("sun_elevation_deg", c.sun_el_rad * kRadToDeg, 0.0, 90.0, true);
+        Eigen::Vector2d off = Eigen::Vector2d::Zero();
+        cfg.Read("map_sun_offset_deg", &off);
+        c.map_sun_offset_rad = off * kDegToRad;
+        const double map_el = (c.sun_el_rad + c.map_sun_offset_rad.y()) * kRadToDeg;
+        if (!(map_el > 0 && map_el <= 90)) {
+          cfg.Fail("map_sun_offset_deg", fmt::format("the maps' sun elevation {} deg is not in "
+                                                     "(0, 90]",
+                                                     map_el));
+        }
+        std::string method = "auto";
+        cfg.Read("method", &method);
+        try {
+          c.method = trn::StringToRegistrationMethod(method);
+        } catch (const ConfigError& e) {
+          cfg.Fail("method", e.message());
+        }
+        cfg.Read("prior_sigma_m", &c.prior_sigma_m);
+        cfg.CheckPositive("prior_sigma_m", c.prior_sigma_m);
+        if (cfg.Has("map_cache")) cfg.ReadPath("map_cache", &c.map_cache);
+        cfg.Require("maps");
+        for (const ConfigNode& m : cfg.Sequence("maps")) {
+          TrnMapSpec s;
+          m.Read("center_m", &s.center_m);
+          m.ReadRequired("size_m", &s.size_m);
+          m.ReadRequired("gsd_m", &s.gsd_m);
+          m.CheckPositive("gsd_m", s.gsd_m);
+          m.CheckPositive("size_m", std::min(s.size_m.x(), s.size_m.y()));
+          m.Finish();
+          c.maps.push_back(s);
+        }
+        if (c.maps.empty()) cfg.Fail("maps", "needs at least one map");
+        cfg.Finish();
+        return std::make_unique<TrnModel>(name, std::move(c), ctx.out_dir,
+                                          ctx.streams->Stream(name));
+      });
+}
+
+}  // namespace trnsim

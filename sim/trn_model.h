@@ -1,0 +1,51 @@
+#pragma once
+// Terrain-relative navigation as a scheduled model of a run (sim/scheduler.h):
+// at its rate, in its phases and height band, it renders a frame of its
+// camera (ray cast on the run's Embree scene, looking nadir like the camera
+// model), registers it against the onboard map database (trn/position_fix.h)
+// from a prior pose, publishes a TrnFixMeasurement and writes a row of
+// sensors/<name>.csv:
+//   t_s,status,method,fix_e_m,fix_n_m,fix_u_m,truth_e_m,truth_n_m,truth_u_m,
+//   sigma_e_m,sigma_n_m,sigma_u_m,inliers,score,runtime_ms
+// (camera position in L; truth from this model's truth side, never given to
+// the registration).
+//
+// The prior: the navigation pose TRN starts from is the true camera pose
+// with a horizontal error drawn N(0, prior_sigma_m) per axis (and a vertical
+// one of a quarter of that) each frame, from the model's random stream; the
+// attitude is known onboard (3DOF: a nadir camera).
+//
+// Maps: built at the first frame from the run's terrain (trn/map_database.h),
+// each map's sun = the descent's sun + map_sun_offset_deg; or read from and
+// written to map_cache (a folder; one MAPDIR per map, reused when its
+// map.json matches). Each frame uses the map with the GSD closest to the
+// image's GSD at nadir among the maps that cover the nadir point.
+//
+// Scenario block (under `sensors:`):
+// clang-format off
+//   trn:
+//     type: trn
+//     camera: ../sensors/trn_camera.yaml  # camera YAML (sensors/camera.h)
+//     rate_hz: 0.2
+//     phases: [braking, approach]         # default
+//     max_height_m: 8000
+//     min_height_m: 500
+//     sun_azimuth_deg: 90                 # the descent's sun at the site
+//     sun_elevation_deg: 20
+//     map_sun_offset_deg: [20, 5]         # azimuth, elevation added for the maps
+//     method: auto                        # orb | akaze | sift | ncc | auto
+//     prior_sigma_m: 100
+//     maps:                               # centre east/north in L, size, GSD
+//       - {center_m: [-20000, 0], size_m: [44000, 10000], gsd_m: 12}
+//       - {center_m: [-6000, 0], size_m: [14000, 6000], gsd_m: 6}
+//     map_cache: maps                     # optional, relative to the scenario
+// clang-format on
+
+#include "sim/scheduler.h"
+
+namespace trnsim {
+
+/// Registers the "trn" model type.
+void RegisterTrnModel(ScheduledModelRegistry* registry);
+
+}  // namespace trnsim
