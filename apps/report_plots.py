@@ -6,7 +6,9 @@ Reads RUN_DIR/trajectory.csv (required), events.json (or summary.json's
 "events"), sensors/altimeter.csv, sensors/velocimeter.csv and terrain_map.csv
 (each optional: a missing input gives a plot that says so) and writes
 RUN_DIR/plots/{altitude,altimeter,velocimeter_horizontal,velocimeter_vertical,
-topo_map}.png, each saved to NAME.partial.png and renamed.
+topo_map}.png, each saved to NAME.partial.png and renamed; with
+sensors/trn.csv also plots/trn.png (fix error with 3 sigma, availability,
+inliers).
 Exit codes: 0 done, 2 malformed input (message on stderr), 3 numpy/matplotlib missing.
 """
 
@@ -258,6 +260,48 @@ def plot_topo_map(run_dir, traj, plots_dir):
     save(fig, plots_dir, "topo_map")
 
 
+TRN_COLUMNS = [
+    "t_s", "status", "method", "fix_e_m", "fix_n_m", "fix_u_m", "truth_e_m", "truth_n_m",
+    "truth_u_m", "sigma_e_m", "sigma_n_m", "sigma_u_m", "inliers", "score", "runtime_ms",
+]
+
+
+def plot_trn(run_dir, events, plots_dir):
+    """sensors/trn.csv (when present): fix error with its 3 sigma, availability, inliers."""
+    path = os.path.join(run_dir, "sensors", "trn.csv")
+    if not os.path.exists(path):
+        return
+    r = read_csv(path, TRN_COLUMNS, text_columns=("status", "method"))
+    t = r["t_s"]
+    ok = np.array([s == "ok" for s in r["status"]], dtype=bool)
+    fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
+    ax = axes[0]
+    for comp, color in (("e", "tab:blue"), ("n", "tab:orange"), ("u", "tab:green")):
+        err = r["fix_%s_m" % comp] - r["truth_%s_m" % comp]
+        sig = r["sigma_%s_m" % comp]
+        ax.plot(t[ok], err[ok], "o-", color=color, ms=3, label="%s error" % comp.upper())
+        ax.fill_between(t[ok], -3 * sig[ok], 3 * sig[ok], color=color, alpha=0.12)
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set_ylabel("fix - truth [m] (band: 3 sigma)")
+    ax.set_title("TRN: camera position fix error in L")
+    ax.legend(loc="upper right", fontsize=8)
+    ax = axes[1]
+    n = np.arange(1, len(t) + 1)
+    ax.step(t, 100.0 * np.cumsum(ok) / n, where="post", label="valid fixes so far")
+    ax.plot(t[~ok], np.full((~ok).sum(), 100.0), "rx", label="failed")
+    ax.set_ylim(0, 105)
+    ax.set_ylabel("availability [%]")
+    ax.legend(loc="lower left", fontsize=8)
+    ax = axes[2]
+    ax.plot(t, r["inliers"], "o-", ms=3)
+    ax.set_ylabel("inliers")
+    ax.set_xlabel("t [s]")
+    if len(t):
+        for a in axes:
+            mark_events(a, events, t.min(), t.max(), label=(a is axes[0]))
+    save(fig, plots_dir, "trn")
+
+
 def main():
     if len(sys.argv) != 2:
         fail("usage: report_plots.py RUN_DIR")
@@ -273,6 +317,7 @@ def main():
     plot_altimeter(run_dir, events, plots_dir)
     plot_velocimeter(run_dir, events, plots_dir)
     plot_topo_map(run_dir, traj, plots_dir)
+    plot_trn(run_dir, events, plots_dir)
 
 
 if __name__ == "__main__":
