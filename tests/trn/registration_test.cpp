@@ -126,6 +126,13 @@ GrayImage Constant(int w, int h, float v) {
   return g;
 }
 
+// auto tries orb, akaze, sift and ncc in turn and fails only when every one
+// of them fails; its reason lists each method's.
+const std::vector<RegistrationMethod>& FailureMethods() {
+  static const std::vector<RegistrationMethod> m = {RegistrationMethod::kAuto};
+  return m;
+}
+
 const std::vector<RegistrationMethod>& AllMethods() {
   static const std::vector<RegistrationMethod> m = {
       RegistrationMethod::kOrb, RegistrationMethod::kAkaze, RegistrationMethod::kSift,
@@ -150,9 +157,10 @@ TEST_F(Registration, FeaturelessImageFails) {
       g.pixels[static_cast<size_t>(r) * kW + c] = 0.02f + 0.0004f * c + 0.0002f * r;
     }
   }
-  for (RegistrationMethod m : AllMethods()) {
+  for (RegistrationMethod m : FailureMethods()) {
     const RegistrationResult r = reg.Register(g, {}, m);
     EXPECT_FALSE(r.ok()) << RegistrationMethodToString(m) << ": " << r.BriefReport();
+    EXPECT_NE(r.reason.find("ncc: "), std::string::npos) << r.reason;  // all four tried
     EXPECT_FALSE(r.reason.empty());
   }
 }
@@ -164,9 +172,10 @@ TEST_F(Registration, MirroredMapFails) {
   flip(0, 0) = -1;
   flip(0, 2) = kW - 1;
   const GrayImage img = WarpFromMap(reg.map(), H * flip, kW, kH);
-  for (RegistrationMethod m : AllMethods()) {
+  for (RegistrationMethod m : FailureMethods()) {
     const RegistrationResult r = reg.Register(img, {}, m);
     EXPECT_FALSE(r.ok()) << RegistrationMethodToString(m) << ": " << r.BriefReport();
+    EXPECT_NE(r.reason.find("ncc: "), std::string::npos) << r.reason;  // all four tried
   }
 }
 
@@ -174,9 +183,10 @@ TEST_F(Registration, OtherRegionFails) {
   ImageRegistrar reg(map_->CalcMapImage());
   const Eigen::Matrix3d H = MakeHomography(kW, kH, {280.0, 250.0}, 0.2, 1.0);
   const GrayImage img = WarpFromMap(other_->CalcMapImage(), H, kW, kH);
-  for (RegistrationMethod m : AllMethods()) {
+  for (RegistrationMethod m : FailureMethods()) {
     const RegistrationResult r = reg.Register(img, {}, m);
     EXPECT_FALSE(r.ok()) << RegistrationMethodToString(m) << ": " << r.BriefReport();
+    EXPECT_NE(r.reason.find("ncc: "), std::string::npos) << r.reason;  // all four tried
   }
 }
 
