@@ -10,10 +10,10 @@
 #include "sensors/sensor_log.h"
 #include "sensors/velocimeter.h"
 #include "sim/camera_model.h"
-#include "sim/trn_model.h"
 #include "sim/imu_model.h"
 #include "sim/lidar_models.h"
 #include "sim/scheduler.h"
+#include "sim/trn_model.h"
 
 namespace trnsim {
 namespace {
