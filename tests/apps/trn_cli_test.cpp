@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <cmath>
 #include <nlohmann/json.hpp>
 
@@ -37,7 +39,9 @@ nlohmann::json ParseLastJson(const std::string& output) {
 class TrnCli : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new std::filesystem::path(testing::MakeTempDir("trn_cli"));
+    // One folder per process: CTest runs each test of this suite in its own
+    // process, possibly at the same time.
+    dir_ = new std::filesystem::path(testing::MakeTempDir("trn_cli_" + std::to_string(::getpid())));
     dem_ = new std::filesystem::path(MakeDem(*dir_));
     const testing::CliResult r = testing::RunCli(
         "trn map --terrain " + dem_->string() +
