@@ -5,7 +5,8 @@
 //                       [--out RESULT.json]
 //   trnsim trn map --terrain world.yaml|DEM --center LAT,LON --size-m E,N --gsd-m 12
 //                  --sun-az A --sun-el E [--camera CAM.yaml] --out MAPDIR
-//   trnsim trn fix --map MAPDIR --image IMG --frame IMG.json [--method ...]
+//   trnsim trn map --dem DEM.tif --ortho IMAGE --out MAPDIR   (a user's orthoimage on the DEM's
+//   grid) trnsim trn fix --map MAPDIR --image IMG --frame IMG.json [--method ...]
 //                  [--prior-sigma-m S] [--out FIX.json]
 //
 // register prints (and writes with --out) the registration summary as JSON
@@ -99,10 +100,60 @@ struct MapArgs {
   double sun_el_deg = 20.0;
   std::string camera = "data/sensors/nav_camera.yaml";
   bool no_shadows = false;
+  std::string dem;  ///< with ortho: a user's DEM and orthoimage
+  std::string ortho;
   std::string out;
 };
 
+// A map database from a user's DEM and an orthoimage on the DEM's grid.
+void RunMapFromOrtho(const MapArgs& a) {
+  if (!a.terrain.empty() || !a.size_m.empty() || !a.center.empty()) {
+    throw UsageError("--dem/--ortho take the grid from the DEM: no --terrain, --size-m, --center");
+  }
+  const std::unique_ptr<RasterTerrain> dem = LoadDem(a.dem);
+  const GeoRaster* r = dem->ellipsoidal_raster();
+  if (r == nullptr) {
+    throw DataError(a.dem,
+                    "a map DEM must hold heights above the simulation ellipsoid on "
+                    "geodetic posts (resample it first, e.g. trnsim trn map --terrain)");
+  }
+  const trn::GrayImage img = trn::LoadGrayImage(a.ortho);
+  if (img.width != r->cols() || img.height != r->rows()) {
+    throw DataError(a.ortho, fmt::format("orthoimage is {} x {} px, the DEM {} x {} posts",
+                                         img.width, img.height, r->cols(), r->rows()));
+  }
+  GeoRaster ortho(r->grid());
+  ortho.mutable_data() = img.pixels;
+  ortho.Update();
+  const GeoGrid& g = r->grid();
+  trn::MapConfig c;
+  c.center_lat_rad = g.lat_of_row(0.5 * (g.rows - 1));
+  c.center_lon_rad = g.lon_of_col(0.5 * (g.cols - 1));
+  const LandingFrame L(c.center_lat_rad, c.center_lon_rad);
+  const Eigen::Vector3d e0 =
+      L.ToL(Ellipsoid::Moon().CalcCartesian({c.center_lat_rad, g.lon_of_col(0), 0}));
+  const Eigen::Vector3d e1 =
+      L.ToL(Ellipsoid::Moon().CalcCartesian({c.center_lat_rad, g.lon_of_col(g.cols - 1), 0}));
+  c.gsd_m = (e1 - e0).norm() / (g.cols - 1);
+  c.size_east_m = c.gsd_m * g.cols;
+  c.size_north_m = c.gsd_m * g.rows;
+  c.sun_azimuth_rad = a.sun_az_deg * kDegToRad;
+  c.sun_elevation_rad = a.sun_el_deg * kDegToRad;
+  c.photometry = LoadCameraConfigFile(a.camera).photometry;
+  const trn::MapDatabase map(c, std::move(ortho), *r,
+                             "orthoimage " + a.ortho + " on DEM " + dem->description());
+  trn::WriteMapDatabase(map, a.out);
+  std::printf("%s\n", (std::filesystem::path(a.out) / "map.json").c_str());
+}
+
 void RunMap(const MapArgs& a) {
+  if (!a.dem.empty() || !a.ortho.empty()) {
+    if (a.dem.empty() || a.ortho.empty()) throw UsageError("--dem and --ortho go together");
+    RunMapFromOrtho(a);
+    return;
+  }
+  if (a.terrain.empty()) throw UsageError("give --terrain, or --dem and --ortho");
+  if (a.size_m.empty()) throw UsageError("--size-m E,N is required with --terrain");
   const std::unique_ptr<TerrainSource> terrain = OpenMapTerrain(a.terrain);
   trn::MapConfig c;
   if (a.center.empty()) {
@@ -211,10 +262,13 @@ void AddTrnCommand(CliCommand& app) {
       "map", "Render a map database (orthoimage + DEM, GeoTIFF + map.json) of a terrain");
   map->add_option("--terrain", ma->terrain,
                   "Terrain: world/stack YAML (`terrain:`), procedural YAML or a DEM")
-      ->required()
+      ->check_existing_file();
+  map->add_option("--dem", ma->dem, "Instead of --terrain: a DEM (heights above the ellipsoid)")
+      ->check_existing_file();
+  map->add_option("--ortho", ma->ortho, "With --dem: an orthoimage on the DEM's grid")
       ->check_existing_file();
   map->add_option("--center", ma->center, "Map centre LAT,LON [deg] (default: the terrain's)");
-  map->add_option("--size-m", ma->size_m, "Map size E,N [m]")->required();
+  map->add_option("--size-m", ma->size_m, "Map size E,N [m] (with --terrain)");
   map->add_option("--gsd-m", ma->gsd_m, "Ground sample distance [m/px]")->capture_default_str();
   map->add_option("--sun-az", ma->sun_az_deg, "Sun azimuth [deg from North toward East]")
       ->capture_default_str();

@@ -81,6 +81,22 @@ TEST_F(TrnCli, MapWritesOrthoimageDemAndMapJson) {
   const Image<float> dem = ReadFloatImage(map / "dem.tif");
   EXPECT_EQ(dem.width, 400);
   EXPECT_TRUE(std::filesystem::exists(map / "ortho.png"));
+  // The same DEM and orthoimage as a user's map database.
+  const auto user = *dir_ / "user_map";
+  const testing::CliResult r = testing::RunCli(
+      "trn map --dem " + (map / "dem.tif").string() + " --ortho " + (map / "ortho.png").string() +
+      " --camera " + (testing::SourceDir() / "data/sensors/nav_camera.yaml").string() + " --out " +
+      user.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto ju = nlohmann::json::parse(ReadTextFile(user / "map.json"));
+  EXPECT_EQ(ju["grid"]["cols"].get<int>(), 400);
+  EXPECT_NEAR(ju["gsd_m"].get<double>(), kGsd, 1e-3);
+  EXPECT_NEAR(ju["frame"]["center_lat_deg"].get<double>(),
+              j["frame"]["center_lat_deg"].get<double>(), 1e-9);
+  EXPECT_EQ(ReadGrayImage(user / "ortho.png").pixels, ReadGrayImage(map / "ortho.png").pixels);
+  const testing::CliResult bad =
+      testing::RunCli("trn map --dem " + (map / "dem.tif").string() + " --out " + user.string());
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
 }
 
 TEST_F(TrnCli, RegisterFindsACropAndRejectsABlankImage) {
