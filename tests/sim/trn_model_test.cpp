@@ -73,6 +73,11 @@ TEST(TrnModel, NominalLsamTrnMeetsTheFixTargets) {
     ss_px += e_px * e_px;
     max_px = std::max(max_px, e_px);
     EXPECT_GE(r.inliers, 15);
+    // The covariance the filter will use covers the error (3 sigma per axis).
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_LE(std::abs(r.fix[i] - r.truth[i]), 3.0 * r.sigma[i])
+          << "t = " << r.t_s << " axis " << i;
+    }
   }
   const double availability = double(ok) / rows.size();
   EXPECT_GE(availability, 0.95);
