@@ -25,3 +25,5 @@ trnsim_add_bench(camera SOURCES camera_bench.cpp LIBS trnsim::render)
 trnsim_add_bench(imu SOURCES imu_bench.cpp LIBS trnsim::sensors)
 # --- nav benchmarks ---
 trnsim_add_bench(nav SOURCES nav_bench.cpp LIBS trnsim::sim trnsim::nav)
+# --- trn benchmarks ---
+trnsim_add_bench(trn SOURCES trn_bench.cpp LIBS trnsim::trn)

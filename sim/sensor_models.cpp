@@ -13,6 +13,7 @@
 #include "sim/imu_model.h"
 #include "sim/lidar_models.h"
 #include "sim/scheduler.h"
+#include "sim/trn_model.h"
 
 namespace trnsim {
 namespace {
@@ -134,6 +135,7 @@ ScheduledModelRegistry MakeDefaultModelRegistry() {
   RegisterCameraModel(&r);  // sim/camera_model.h
   RegisterLidarModels(&r);  // sim/lidar_models.h
   RegisterImuModel(&r);     // sim/imu_model.h
+  RegisterTrnModel(&r);     // sim/trn_model.h
   return r;
 }
 

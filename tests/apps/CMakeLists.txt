@@ -18,3 +18,5 @@ trnsim_add_test(render_site_cli SOURCES render_site_cli_test.cpp LIBS trnsim::co
 trnsim_add_test(bad_input_cli SOURCES bad_input_cli_test.cpp
   LIBS trnsim::sensors trnsim::render trnsim::core LABELS e2e)
 target_compile_definitions(test_bad_input_cli PRIVATE TRNSIM_CLI_PATH="$<TARGET_FILE:trnsim>")
+# --- trn: map, register, fix ---
+trnsim_add_test(trn_cli SOURCES trn_cli_test.cpp LIBS trnsim::render nlohmann_json::nlohmann_json)
