@@ -50,6 +50,7 @@ add_subdirectory(render)
 add_subdirectory(sensors)
 add_subdirectory(nav)
 add_subdirectory(guidance)
+add_subdirectory(hda)
 add_subdirectory(sim)
 add_subdirectory(apps)
 

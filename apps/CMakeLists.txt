@@ -34,3 +34,9 @@ file(READ ${CMAKE_CURRENT_SOURCE_DIR}/mc_plots.py TRNSIM_MC_SCRIPT)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS mc_plots.py)
 configure_file(mc_script.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/apps/mc_script.h @ONLY)
 target_link_libraries(trnsim PRIVATE trnsim::montecarlo)
+
+# --- hda: trnsim hda (hazard maps from flash-LIDAR frames) ---
+target_sources(trnsim PRIVATE cmd_hda.cpp)
+target_link_libraries(trnsim PRIVATE trnsim::hda)
+set_source_files_properties(cmd_hda.cpp PROPERTIES
+  COMPILE_DEFINITIONS TRNSIM_DATA_DIR="${TRNSIM_SOURCE_ROOT}/data")

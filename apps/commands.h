@@ -17,6 +17,7 @@ void AddReportCommand(CliCommand& app);
 void AddLidarCommand(CliCommand& app);
 void AddRenderCommand(CliCommand& app);
 void AddMcCommand(CliCommand& app);
+void AddHdaCommand(CliCommand& app);
 
 /// Thrown by a command for a usage error found after parsing (exit code 2).
 struct UsageError : std::runtime_error {

@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   trnsim::apps::AddLidarCommand(commands);
   trnsim::apps::AddRenderCommand(commands);
   trnsim::apps::AddMcCommand(commands);
+  trnsim::apps::AddHdaCommand(commands);
 
   try {
     app.parse(argc, argv);

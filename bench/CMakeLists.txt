@@ -23,3 +23,5 @@ trnsim_add_bench(lidar SOURCES lidar_bench.cpp LIBS trnsim::sensors embree)
 trnsim_add_bench(camera SOURCES camera_bench.cpp LIBS trnsim::render)
 # --- imu benchmarks ---
 trnsim_add_bench(imu SOURCES imu_bench.cpp LIBS trnsim::sensors)
+# --- hda benchmarks ---
+trnsim_add_bench(hda SOURCES hda_bench.cpp LIBS trnsim::hda trnsim::env)

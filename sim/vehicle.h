@@ -9,6 +9,8 @@
 //   propellant_kg: 17399      # descent propellant at LLO
 //   main_engine: {count: 4, thrust_n: 66700, isp_s: 440, throttle_min: 0.10, throttle_max: 1.0}
 //   rcs: {count: 16, thrust_n: 445, isp_s: 317}     # optional, unused in 3DOF
+//   hda: {footprint_diameter_m: 12, max_slope_deg: 10, max_roughness_m: 0.30}
+//                             # optional, read by LoadHdaVehicleConfig (hda/hda.h)
 //
 // Mass flow at throttle u: mdot = u * count * thrust_n / (isp_s * 9.80665).
 

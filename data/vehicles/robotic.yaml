@@ -14,3 +14,7 @@ rcs:                    # clusters 2.2 m from the centreline; unused by the 3DOF
   count: 16
   thrust_n: 50
   isp_s: 170
+hda:                    # hazard tolerances of the landing gear (hda/hda.h)
+  footprint_diameter_m: 4
+  max_slope_deg: 10
+  max_roughness_m: 0.30

@@ -13,3 +13,6 @@ trnsim_add_test(lidar_cli SOURCES lidar_cli_test.cpp LIBS trnsim::sensors trnsim
 # --- render on the README's example site and along a scenario (slow) ---
 trnsim_add_test(render_site_cli SOURCES render_site_cli_test.cpp LIBS trnsim::core
   nlohmann_json::nlohmann_json LABELS e2e)
+# --- hda: frames of `trnsim lidar` into hazard maps ---
+trnsim_add_test(hda_cli SOURCES hda_cli_test.cpp LIBS trnsim::sensors trnsim::env nlohmann_json::nlohmann_json
+  LABELS e2e)
