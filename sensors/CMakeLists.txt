@@ -32,3 +32,5 @@ target_link_libraries(trnsim_sensors PUBLIC trnsim::render trnsim::env trnsim::c
 target_link_libraries(trnsim_sensors PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
 # --- laser altimeter, flash LIDAR: GDAL (TIFF/PNG) and JSON stay private ---
 target_link_libraries(trnsim_sensors PRIVATE GDAL::GDAL nlohmann_json::nlohmann_json)
+# --- gimbal scan of a narrow-field flash LIDAR ---
+target_sources(trnsim_sensors PRIVATE lidar_gimbal.cpp)

@@ -13,6 +13,7 @@
 #include "sensors/doppler_lidar.h"
 #include "sensors/flash_lidar.h"
 #include "sensors/laser_altimeter.h"
+#include "sensors/lidar_gimbal.h"
 #include "sensors/lidar_io.h"
 
 namespace trnsim {
@@ -34,15 +35,18 @@ Pose NadirX_MS(const KinematicState& truth, const MountingConfig& mount) {
 
 class FlashLidarModel final : public ScheduledModel {
  public:
+  enum class Pointing { kNadir, kBody, kGimbal };
   FlashLidarModel(std::string name, FlashLidarConfig config, std::set<FlightPhase> phases,
-                  double max_height_m, int max_frames, bool nadir, std::vector<double> times_s,
-                  std::filesystem::path output_dir, const std::filesystem::path& out_dir, Rng rng)
+                  double max_height_m, int max_frames, Pointing pointing, GimbalConfig gimbal,
+                  std::vector<double> times_s, std::filesystem::path output_dir,
+                  const std::filesystem::path& out_dir, Rng rng)
       : name_(std::move(name)),
         lidar_(config, rng),
         phases_(std::move(phases)),
         max_height_m_(max_height_m),
         max_frames_(max_frames),
-        nadir_(nadir),
+        pointing_(pointing),
+        gimbal_(gimbal),
         times_s_(std::move(times_s)),
         output_dir_(std::move(output_dir)),
         period_(times_s_.empty() ? SimTime::PeriodOfRate(config.rate_hz)
@@ -80,8 +84,19 @@ class FlashLidarModel final : public ScheduledModel {
     k.t = t;
     const double height_m = ctx.terrain->CalcHeightAboveTerrain(truth.p_MB_M);
     FlashLidarFrame frame;
-    if (nadir_) {
+    if (pointing_ == Pointing::kNadir) {
       frame = lidar_.CalcFrameAt(NadirX_MS(k, lidar_.config().mounting), t, *ctx.ray_caster);
+    } else if (pointing_ == Pointing::kGimbal) {
+      if (ctx.landing_frame == nullptr) return {};
+      // The gimbal aims at the next point of its scan on the terrain (its
+      // pointing error is not modelled).
+      const LandingFrame& L = *ctx.landing_frame;
+      const Eigen::Vector2d aim = CalcGimbalAim(gimbal_, frames_);
+      Eigen::Vector3d aim_L(aim.x(), aim.y(), 0.0);
+      const double h = ctx.terrain->CalcHeightBelow(L, aim_L);
+      aim_L.z() = std::isfinite(h) ? h : 0.0;
+      const Eigen::Vector3d p_MS_M = k.p_MB_M + k.R_MB * lidar_.config().mounting.p_BS_B;
+      frame = lidar_.CalcFrameAt(CalcAimedX_MS(p_MS_M, L.ToM(aim_L), L), t, *ctx.ray_caster);
     } else {
       BodyMotion m;
       m.truth = k;
@@ -122,7 +137,8 @@ class FlashLidarModel final : public ScheduledModel {
   std::set<FlightPhase> phases_;
   double max_height_m_;
   int max_frames_;
-  bool nadir_;
+  Pointing pointing_;
+  GimbalConfig gimbal_;
   std::vector<double> times_s_;
   size_t next_time_ = 0;
   std::filesystem::path output_dir_;
@@ -319,9 +335,17 @@ void RegisterLidarModels(ScheduledModelRegistry* registry) {
                        cfg.CheckRange("max_frames", max_frames, 0, 100000);
                        std::string pointing = "nadir";
                        cfg.Read("pointing", &pointing);
-                       if (pointing != "nadir" && pointing != "body") {
-                         cfg.Fail("pointing", "unknown pointing '" + pointing + "' (nadir, body)");
+                       if (pointing != "nadir" && pointing != "body" && pointing != "gimbal") {
+                         cfg.Fail("pointing",
+                                  "unknown pointing '" + pointing + "' (nadir, body, gimbal)");
                        }
+                       GimbalConfig gimbal;
+                       if (pointing == "gimbal") {
+                         gimbal = LoadGimbalConfig(cfg.Child("gimbal"));
+                       } else if (cfg.Has("gimbal")) {
+                         cfg.Fail("gimbal", "a gimbal scan needs pointing: gimbal");
+                       }
+                       cfg.MarkUsed("gimbal");
                        std::vector<double> times;
                        cfg.Read("times_s", &times);
                        for (size_t i = 1; i < times.size(); ++i) {
@@ -331,8 +355,11 @@ void RegisterLidarModels(ScheduledModelRegistry* registry) {
                        cfg.Read("output_dir", &out);
                        cfg.Finish();
                        return std::make_unique<FlashLidarModel>(
-                           name, c, phases, max_height_m, max_frames, pointing == "nadir", times,
-                           out, ctx.out_dir, ctx.streams->Stream(name));
+                           name, c, phases, max_height_m, max_frames,
+                           pointing == "nadir"  ? FlashLidarModel::Pointing::kNadir
+                           : pointing == "body" ? FlashLidarModel::Pointing::kBody
+                                                : FlashLidarModel::Pointing::kGimbal,
+                           gimbal, times, out, ctx.out_dir, ctx.streams->Stream(name));
                      });
   registry->Register("ndl",
                      [](const std::string& name, const ConfigNode& cfg,

@@ -14,3 +14,5 @@ trnsim_add_test(imu SOURCES imu_test.cpp LIBS trnsim::sensors)
 # --- EGL as a configure-time option (ray-cast camera without EGL) ---
 trnsim_add_test(egl_option SOURCES egl_option_test.cpp LIBS trnsim::sensors trnsim::render)
 target_compile_definitions(test_egl_option PRIVATE TRNSIM_EXPECT_EGL=$<BOOL:${TRNSIM_HAS_EGL}>)
+# --- gimbal scan of the hazard LIDAR ---
+trnsim_add_test(lidar_gimbal SOURCES lidar_gimbal_test.cpp LIBS trnsim::sensors)
