@@ -7,6 +7,7 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <random>
 
 #include "hda/hda.h"
@@ -30,6 +31,8 @@ struct Scene {
   HdaConfig config;
   Scene() {
     config.max_region_size_m = 100.0;
+    if (const char* v = std::getenv("HDA_VOXEL")) config.voxel_leaf_m = std::atof(v);
+    if (const char* k = std::getenv("HDA_K")) config.outlier_neighbours = std::atoi(k);
     std::mt19937_64 rng(1);
     std::normal_distribution<double> noise(0.0, 0.02);
     const double tile = 34.0, step = 0.075;
@@ -67,11 +70,23 @@ void BM_HdaNineFrames100m(benchmark::State& state) {
 }
 BENCHMARK(BM_HdaNineFrames100m)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
+// The filters alone: voxel grid only (arg 0) and voxel grid + outlier removal (arg 1).
 void BM_HdaPointFilters(benchmark::State& state) {
   const Scene& s = GetScene();
-  for (auto _ : state) benchmark::DoNotOptimize(FilterPoints(s.points_L, s.config).size());
+  HdaConfig c = s.config;
+  if (state.range(0) == 0) c.outlier_neighbours = 0;
+  size_t kept = 0;
+  for (auto _ : state) {
+    kept = FilterPoints(s.points_L, c).size();
+    benchmark::DoNotOptimize(kept);
+  }
+  state.counters["kept"] = static_cast<double>(kept);
 }
-BENCHMARK(BM_HdaPointFilters)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
+BENCHMARK(BM_HdaPointFilters)
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->MeasureProcessCPUTime();
 
 void BM_HdaMapFromGrid(benchmark::State& state) {
   const Scene& s = GetScene();

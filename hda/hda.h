@@ -8,11 +8,12 @@
 //     In flight the points of a frame are placed with the navigation estimate
 //     of the sensor pose (motion compensation), so the estimate's error shows
 //     in the map.
-//  2. Filtering (PCL, hda/point_filter.cpp): a voxel grid (leaf voxel_leaf_m,
+//  2. Filtering (hda/point_filter.cpp): a PCL voxel grid (leaf voxel_leaf_m,
 //     centroid per voxel) thins the overlapping frames, then statistical
-//     outlier removal drops points whose mean distance to their
-//     outlier_neighbours nearest neighbours exceeds the global mean by more
-//     than outlier_stddev standard deviations.
+//     outlier removal (PCL's rule; the neighbour search by a bucket grid, or
+//     PCL's own filter with outlier_method pcl) drops points whose mean
+//     distance to their outlier_neighbours nearest neighbours exceeds the
+//     mean of that statistic by more than outlier_stddev standard deviations.
 //  3. Gridding at grid_resolution_m (cell (i, j) centred at e = e0 + j res,
 //     n = n0 + i res; row 0 south): mean height of the points in the cell. A
 //     cell without points is no data (NaN) unless at least 6 of its 8
@@ -78,6 +79,14 @@ struct HdaVehicleConfig {
 /// values. Marks `hda` as read on `vehicle_root`.
 HdaVehicleConfig LoadHdaVehicleConfig(const ConfigNode& vehicle_root);
 
+/// How statistical outliers are searched: kGrid (a bucket grid in
+/// East/North, hda/point_filter.cpp; the default, fast) or kPcl
+/// (pcl::StatisticalOutlierRemoval with a k-d tree); both apply PCL's rule.
+enum class OutlierMethod { kGrid, kPcl };
+std::string OutlierMethodToString(OutlierMethod m);
+/// "grid" or "pcl"; throws ConfigError otherwise.
+OutlierMethod StringToOutlierMethod(std::string_view name);
+
 struct HdaConfig {
   HdaVehicleConfig vehicle;
   double grid_resolution_m = 0.1;    ///< [0.02, 1]
@@ -85,6 +94,7 @@ struct HdaConfig {
   double voxel_leaf_m = 0.05;        ///< 0: no voxel filter
   int outlier_neighbours = 8;        ///< 0: no outlier removal
   double outlier_stddev = 3.0;
+  OutlierMethod outlier_method = OutlierMethod::kGrid;
   double roughness_margin_m = 0.05;
   double slope_margin_rad = 1.0 * kDegToRad;
   double site_margin_m = 0.5;

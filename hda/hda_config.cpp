@@ -66,6 +66,15 @@ HdaConfig LoadHdaConfig(const ConfigNode& node, const HdaVehicleConfig& vehicle)
   node.Read("voxel_leaf_m", &c.voxel_leaf_m);
   node.Read("outlier_neighbours", &c.outlier_neighbours);
   node.Read("outlier_stddev", &c.outlier_stddev);
+  if (node.Has("outlier_method")) {
+    std::string m;
+    node.Read("outlier_method", &m);
+    try {
+      c.outlier_method = StringToOutlierMethod(m);
+    } catch (const ConfigError& e) {
+      node.Fail("outlier_method", e.message());
+    }
+  }
   node.Read("roughness_margin_m", &c.roughness_margin_m);
   node.ReadDegrees("slope_margin_deg", &c.slope_margin_rad);
   node.Read("site_margin_m", &c.site_margin_m);
@@ -82,6 +91,17 @@ HdaConfig LoadHdaConfig(const ConfigNode& node, const HdaVehicleConfig& vehicle)
   }
   node.Finish();
   return c;
+}
+
+std::string OutlierMethodToString(OutlierMethod m) {
+  return m == OutlierMethod::kPcl ? "pcl" : "grid";
+}
+
+OutlierMethod StringToOutlierMethod(std::string_view name) {
+  if (name == "grid") return OutlierMethod::kGrid;
+  if (name == "pcl") return OutlierMethod::kPcl;
+  throw ConfigError("", 0, "outlier_method",
+                    fmt::format("unknown outlier method '{}' (grid|pcl)", name));
 }
 
 std::string HdaStatusToString(HdaStatus s) {

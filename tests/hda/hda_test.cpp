@@ -203,6 +203,28 @@ TEST(Hda, RobustToRangeNoiseDropoutsAndOutliers) {
   EXPECT_GT((r.site_en_m - rock).norm(), 2.4);
 }
 
+TEST(Hda, OutlierFiltersDropSpikesWithEitherSearch) {
+  const Terrain flat = [](double e, double n) { return 0.01 * e - 0.02 * n; };
+  Sampling s;
+  s.half_size_m = 5.0;
+  s.noise_sigma_m = 0.01;
+  std::vector<Eigen::Vector3f> pts = MakePoints(flat, s);
+  const size_t clean = pts.size();
+  for (int k = 0; k < 20; ++k) pts.emplace_back(-4.0 + 0.4 * k, 1.0, 3.0);
+  for (OutlierMethod m : {OutlierMethod::kGrid, OutlierMethod::kPcl}) {
+    HdaConfig c = RoboticConfig();
+    c.voxel_leaf_m = 0.0;
+    c.outlier_method = m;
+    const std::vector<Eigen::Vector3f> kept = FilterPoints(pts, c);
+    int spikes = 0;
+    for (const Eigen::Vector3f& p : kept) spikes += p.z() > 1.0f ? 1 : 0;
+    EXPECT_EQ(spikes, 0) << OutlierMethodToString(m);
+    EXPECT_GT(kept.size(), 0.97 * clean) << OutlierMethodToString(m);
+  }
+  EXPECT_EQ(StringToOutlierMethod("pcl"), OutlierMethod::kPcl);
+  EXPECT_THROW(StringToOutlierMethod("median"), ConfigError);
+}
+
 TEST(Hda, AllHazardFieldFails) {
   const double t = std::tan(15.0 * kDegToRad);
   const Terrain steep = [t](double e, double n) { return t * (e - 0.3 * n); };
