@@ -122,8 +122,7 @@ void RunHda(const HdaArgs& a) {
   }
   if (dirs.empty()) throw UsageError("--frames: give at least one frame folder");
   const fs::path vehicle_path = ResolveVehicle(a.vehicle);
-  LoadVehicleFile(vehicle_path);  // the whole vehicle is checked
-  const HdaVehicleConfig vehicle = LoadHdaVehicleConfig(ConfigNode::LoadFile(vehicle_path));
+  const HdaVehicleConfig vehicle = LoadVehicleFile(vehicle_path).hda;
   HdaConfig config;
   config.vehicle = vehicle;
   try {

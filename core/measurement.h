@@ -96,6 +96,8 @@ struct FrameMeasurement : MeasurementHeader {
   int valid_pixels = 0;
   Eigen::Matrix3d R_MS = Eigen::Matrix3d::Identity();  ///< sensor attitude at the frame time
   Eigen::Vector3d p_BS_B = Eigen::Vector3d::Zero();
+  /// The lever arm R_MB p_BS_B at the frame time (onboard attitude knowledge).
+  Eigen::Vector3d p_BS_M = Eigen::Vector3d::Zero();
 };
 
 /// A terrain-relative navigation fix: the position of the camera S (its

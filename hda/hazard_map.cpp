@@ -19,7 +19,7 @@ constexpr float kNaNf = std::numeric_limits<float>::quiet_NaN();
 // A window needs at least this fraction of its cells with data for a plane.
 constexpr double kMinWindowCoverage = 0.5;
 // A gap cell is filled when at least this many of its 8 neighbours have data.
-constexpr int kMinNeighboursToFill = 6;
+constexpr int kMinNeighboursToFill = 3;
 
 // Summed-area table over the cells of a grid: S(i, j) = sum of v over rows
 // < i and columns < j.
@@ -138,26 +138,37 @@ std::vector<float> CalcClearanceCells(const std::vector<uint8_t>& feature, int r
   return out;
 }
 
-// Fills no-data cells with at least kMinNeighboursToFill of 8 neighbours with
-// data (from the unfilled grid, so that fills never chain).
-void FillSingleGaps(ElevationGrid* g) {
-  const std::vector<float> src = g->z_m;
-  for (int i = 1; i + 1 < g->rows; ++i) {
-    for (int j = 1; j + 1 < g->cols; ++j) {
-      if (!std::isnan(src[g->index(i, j)])) continue;
-      int n = 0;
-      double sum = 0.0;
-      for (int di = -1; di <= 1; ++di) {
-        for (int dj = -1; dj <= 1; ++dj) {
-          const float z = src[g->index(i + di, j + dj)];
-          if (!std::isnan(z)) {
-            ++n;
-            sum += z;
+// Fills narrow gaps: `passes` times, a no-data cell with at least
+// kMinNeighboursToFill of its 8 neighbours with data (in the previous pass)
+// takes their mean, so a gap up to 2 * passes cells wide closes and a wider
+// hole keeps its inside (only its rim, `passes` cells deep, is filled).
+void FillNarrowGaps(ElevationGrid* g, int passes) {
+  for (int pass = 0; pass < passes; ++pass) {
+    const std::vector<float> src = g->z_m;
+    bool changed = false;
+    for (int i = 0; i < g->rows; ++i) {
+      for (int j = 0; j < g->cols; ++j) {
+        if (!std::isnan(src[g->index(i, j)])) continue;
+        int n = 0;
+        double sum = 0.0;
+        for (int di = -1; di <= 1; ++di) {
+          for (int dj = -1; dj <= 1; ++dj) {
+            const int ii = i + di, jj = j + dj;
+            if (ii < 0 || jj < 0 || ii >= g->rows || jj >= g->cols) continue;
+            const float z = src[g->index(ii, jj)];
+            if (!std::isnan(z)) {
+              ++n;
+              sum += z;
+            }
           }
         }
+        if (n >= kMinNeighboursToFill) {
+          g->z_m[g->index(i, j)] = static_cast<float>(sum / n);
+          changed = true;
+        }
       }
-      if (n >= kMinNeighboursToFill) g->z_m[g->index(i, j)] = static_cast<float>(sum / n);
     }
+    if (!changed) break;
   }
 }
 
@@ -468,7 +479,7 @@ HdaResult CalcHazardMapFromPoints(const std::vector<Eigen::Vector3f>& points_L,
   for (size_t k = 0; k < n; ++k) {
     if (count[k] > 0) g.z_m[k] = static_cast<float>(sum[k] / count[k]);
   }
-  FillSingleGaps(&g);
+  FillNarrowGaps(&g, static_cast<int>(std::floor(0.5 * config.max_fill_gap_m / res + 1e-9)));
   HdaResult r = CalcHazardMapFromGrid(g, config, target_en_m);
   r.points_in = static_cast<int64_t>(points_L.size());
   r.points_filtered = static_cast<int64_t>(pts.size());

@@ -16,10 +16,14 @@
 //     mean of that statistic by more than outlier_stddev standard deviations.
 //  3. Gridding at grid_resolution_m (cell (i, j) centred at e = e0 + j res,
 //     n = n0 + i res; row 0 south): mean height of the points in the cell. A
-//     cell without points is no data (NaN) unless at least 6 of its 8
-//     neighbours have data (a gap narrower than a cell cannot hide a rock of
-//     hazard height, which is wider than it is high); it is then filled with
-//     their mean. No-data cells are never safe.
+//     cell without points is no data (NaN). Gaps up to max_fill_gap_m wide
+//     (the shadows of small rocks at oblique incidence, sampling gaps) are
+//     filled from their rims, floor(max_fill_gap_m / 2 / res) passes of "a
+//     no-data cell with 3 or more of its 8 neighbours with data takes their
+//     mean": a gap narrower than 2 max_roughness cannot hide a rock of
+//     hazard height (rocks are about twice as wide as high) nor a pit of
+//     hazard depth (craters are ten times as wide as deep). Wider holes keep
+//     their inside as no data, and no-data cells are never safe.
 //  4. Per cell: a least-squares plane z = a + b e + c n over the valid cells of
 //     the footprint-sized square window (side footprint_diameter_m) centred on
 //     the cell (summed-area tables: O(1) per cell). slope = atan(|(b, c)|),
@@ -92,7 +96,9 @@ struct HdaConfig {
   double grid_resolution_m = 0.1;    ///< [0.02, 1]
   double max_region_size_m = 200.0;  ///< the map is at most this square around the target
   double voxel_leaf_m = 0.05;        ///< 0: no voxel filter
-  int outlier_neighbours = 8;        ///< 0: no outlier removal
+  /// Gaps (shadows) up to this wide are filled; 0: none (see step 3).
+  double max_fill_gap_m = 0.6;
+  int outlier_neighbours = 8;  ///< 0: no outlier removal
   double outlier_stddev = 3.0;
   OutlierMethod outlier_method = OutlierMethod::kGrid;
   double roughness_margin_m = 0.05;

@@ -41,6 +41,8 @@ void HdaConfig::Validate() const {
     fail("max_region_size_m", "more than 20000 cells across");
   if (!(voxel_leaf_m >= 0.0 && voxel_leaf_m <= grid_resolution_m))
     fail("voxel_leaf_m", "must lie in [0, grid_resolution_m]");
+  if (!(max_fill_gap_m >= 0.0 && max_fill_gap_m <= 2.0 * vehicle.max_roughness_m + 1e-9))
+    fail("max_fill_gap_m", "must lie in [0, 2 max_roughness_m]: a wider gap can hide a hazard");
   if (outlier_neighbours < 0 || outlier_neighbours > 100)
     fail("outlier_neighbours", "must lie in [0, 100]");
   if (!(outlier_stddev > 0.0)) fail("outlier_stddev", "must be positive");
@@ -64,6 +66,7 @@ HdaConfig LoadHdaConfig(const ConfigNode& node, const HdaVehicleConfig& vehicle)
   node.Read("grid_resolution_m", &c.grid_resolution_m);
   node.Read("max_region_size_m", &c.max_region_size_m);
   node.Read("voxel_leaf_m", &c.voxel_leaf_m);
+  node.Read("max_fill_gap_m", &c.max_fill_gap_m);
   node.Read("outlier_neighbours", &c.outlier_neighbours);
   node.Read("outlier_stddev", &c.outlier_stddev);
   if (node.Has("outlier_method")) {

@@ -21,7 +21,7 @@ target_sources(trnsim_sim PRIVATE camera_model.cpp)
 # --- lidar: flash LIDAR, NDL and laser altimeter as scheduled models ---
 target_sources(trnsim_sim PRIVATE lidar_models.cpp)
 # --- hda: the files of a hazard map ---
-target_sources(trnsim_sim PRIVATE hda_products.cpp)
+target_sources(trnsim_sim PRIVATE hda_products.cpp hda_model.cpp)
 target_link_libraries(trnsim_sim PUBLIC trnsim::hda)
 # --- montecarlo: campaigns (threads, shards, MPI ranks), their statistics ---
 find_package(Threads REQUIRED)

@@ -207,6 +207,7 @@ class Flight {
   }
 
   FlightResult Run(const FlightPlan& plan);
+  FlightSoftware& flight_software() { return fsw_; }
 
  private:
   PerfectNav MakePerfectNav(
@@ -733,6 +734,7 @@ FlightResult FlightSimulator::Fly(const FlightPlan& plan) {
   gcfg.braking_duration_s = plan.braking_duration_s;
   Flight flight(world_, gcfg, options_, y0_, models_, nav_, nav_error_, divert_, recorder_,
                 estimate_recorder_, progress_);
+  if (fsw_hook_) fsw_hook_(flight.flight_software());
   return flight.Run(plan);
 }
 

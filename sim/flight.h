@@ -57,6 +57,10 @@
 #include "sim/vehicle.h"
 
 namespace trnsim {
+class FlightSoftware;
+}  // namespace trnsim
+
+namespace trnsim {
 
 enum class Outcome {
   kLanded,           ///< touchdown within the touchdown limits
@@ -249,6 +253,12 @@ class FlightSimulator {
   }
   /// A scripted divert (none by default).
   void set_divert(const DivertRequest& divert) { divert_ = divert; }
+  /// Called with the flight software of each Fly() once it is built, before
+  /// the flight starts (to subscribe flight-software consumers to its bus,
+  /// e.g. hazard detection, sim/hda_model.h).
+  void set_flight_software_hook(std::function<void(FlightSoftware&)> hook) {
+    fsw_hook_ = std::move(hook);
+  }
   /// Called about every `period_s` of wall time with the sim time (progress line).
   void set_progress(std::function<void(double t_s, FlightPhase phase)> progress) {
     progress_ = std::move(progress);
@@ -276,6 +286,7 @@ class FlightSimulator {
   std::function<void(const NavEstimate&, const SimState&, FlightPhase)> estimate_recorder_;
   std::function<void(const FlightSample&)> recorder_;
   std::function<void(double, FlightPhase)> progress_;
+  std::function<void(FlightSoftware&)> fsw_hook_;
 };
 
 }  // namespace trnsim

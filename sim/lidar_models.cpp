@@ -121,6 +121,7 @@ class FlashLidarModel final : public ScheduledModel {
     m.valid_pixels = frame.valid_count();
     m.R_MS = frame.X_MS.linear();
     m.p_BS_B = lidar_.config().mounting.p_BS_B;
+    m.p_BS_M = k.R_MB * m.p_BS_B;
     return {m};
   }
   void Finish() override {

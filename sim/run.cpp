@@ -17,6 +17,8 @@
 #include "render/embree_scene.h"
 #include "render/ray_march.h"
 #include "render/terrain_map.h"
+#include "sim/hda_model.h"
+#include "sim/hda_products.h"
 #include "sim/scheduler.h"
 
 namespace trnsim {
@@ -310,6 +312,11 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
     estimates.Append(e, truth, phase);
   });
   if (sc.divert) sim.set_divert(*sc.divert);
+  std::unique_ptr<HdaFlightModel> hda;
+  if (sc.hda) {
+    hda = std::make_unique<HdaFlightModel>(LoadHdaLoopConfig(*sc.hda, sc.vehicle.hda), out_dir);
+    sim.set_flight_software_hook([&](FlightSoftware& fsw) { hda->Attach(fsw); });
+  }
   auto last_progress = Clock::now();
   if (options.progress_period_s > 0) {
     sim.set_progress([&](double t, FlightPhase phase) {
@@ -416,6 +423,46 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
           fr.diverts.back().accepted ? fr.diverts.back().site_en_L : Eigen::Vector2d::Zero();
       js["touchdown"]["divert_site_error_m"] = Num((td->p_L.head<2>() - site).norm());
     }
+  }
+  if (hda) {
+    // Scored here, on the truth side: the world's terrain at the map's cells.
+    nlohmann::json h;
+    h["frames_used"] = hda->frames_received();
+    if (hda->result()) {
+      const HdaResult& r = *hda->result();
+      const HdaTruthScore score =
+          ScoreAgainstTruth(r, SampleElevationGrid(*terrain, L, r.elevation), hda->config().map);
+      WriteHdaProducts(out_dir / hda->config().output_dir, r, L, hda->config().map, &score);
+      h["status"] = HdaStatusToString(r.status);
+      h["reason"] = r.reason;
+      h["time_s"] = Num(hda->map_time_s());
+      h["false_negative_rate"] = Num(score.false_negative_rate);
+      h["false_positive_rate"] = Num(score.false_positive_rate);
+      if (r.ok()) {
+        h["selected_site_L_m"] = {Num(r.site_en_m.x()), Num(r.site_en_m.y())};
+        h["divert_m"] = Num(r.site_en_m.norm());
+        h["site_truly_safe"] = score.site_truly_safe;
+        h["site_slope_deg"] = Num(r.site.slope_rad * kRadToDeg);
+        h["site_roughness_m"] = Num(r.site.roughness_m);
+        if (td) {
+          js["touchdown"]["distance_to_selected_site_m"] =
+              Num((td->p_L.head<2>() - r.site_en_m).norm());
+        }
+      } else {
+        h["selected_site_L_m"] = nullptr;
+        h["divert_m"] = Num(0.0);
+        h["site_truly_safe"] = false;
+      }
+    } else {
+      h["status"] = HdaStatusToString(HdaStatus::kFailed);
+      h["reason"] = !hda->error().empty()
+                        ? hda->error()
+                        : fmt::format("{} of {} frames received", hda->frames_received(),
+                                      hda->config().frames);
+      h["selected_site_L_m"] = nullptr;
+      h["site_truly_safe"] = false;
+    }
+    js["hda"] = h;
   }
   if (std::isfinite(fr.engine_cutoff_time_s)) {
     js["engine_cutoff_time_s"] = Num(fr.engine_cutoff_time_s);

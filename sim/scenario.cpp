@@ -229,6 +229,11 @@ ScenarioConfig LoadScenario(const ConfigNode& root) {
   } else {
     root.MarkUsed("sensors");
   }
+  if (root.Has("hda")) {
+    s.hda = root.Child("hda");
+  } else {
+    root.MarkUsed("hda");
+  }
   {
     const ConfigNode o = root.Child("output");
     o.Read("rate_hz", &s.output.rate_hz);
@@ -415,6 +420,12 @@ std::string FormatResolvedScenario(const ScenarioConfig& s) {
     out += fmt::format("  rcs: {{count: {}, thrust_n: {}, isp_s: {}}}\n", v.rcs.count,
                        FormatDouble(v.rcs.thrust_n), FormatDouble(v.rcs.isp_s));
   }
+  if (s.hda) {  // the hazard tolerances matter to runs with hazard detection only
+    out +=
+        fmt::format("  hda: {{footprint_diameter_m: {}, max_slope_deg: {}, max_roughness_m: {}}}\n",
+                    FormatDouble(v.hda.footprint_diameter_m), FormatDegrees(v.hda.max_slope_rad),
+                    FormatDouble(v.hda.max_roughness_m));
+  }
   out += fmt::format("site: {{lat_deg: {}, lon_deg: {}}}\n", FormatDegrees(s.site_lat_rad),
                      FormatDegrees(s.site_lon_rad));
   out += fmt::format("gravity: {{model: \"{}\", degree: {}, targeting_degree: {}}}\n",
@@ -456,6 +467,17 @@ std::string FormatResolvedScenario(const ScenarioConfig& s) {
       FormatDouble(t.max_gate_velocity_error_mps), t.optimize_propellant ? "true" : "false",
       FormatDouble(t.optimize_max_throttle), FormatDouble(t.optimize_min_ignition_throttle),
       t.optimize_iterations, FormatDouble(t.scan_start_fraction), FormatDouble(t.scan_growth));
+  if (s.hda) {
+    out += "hda:\n";
+    const std::string dump = s.hda->Dump();
+    size_t pos = 0;
+    while (pos < dump.size()) {
+      const size_t nl = dump.find('\n', pos);
+      out += "  " + dump.substr(pos, nl == std::string::npos ? std::string::npos : nl - pos) + "\n";
+      if (nl == std::string::npos) break;
+      pos = nl + 1;
+    }
+  }
   if (s.sensors) {
     out += "sensors:\n";
     std::string dump = s.sensors->DumpResolvingFilePaths();  // sensor files, absolute

@@ -80,6 +80,7 @@ struct ScenarioConfig {
   TargetingConfig targeting;
   double deorbit_delta_v_mps = 18.0;
   std::optional<ConfigNode> sensors;  ///< the `sensors:` mapping (built by the registry)
+  std::optional<ConfigNode> hda;      ///< the `hda:` mapping (sim/hda_model.h)
   OutputConfig output;
   std::optional<ReferenceValues> reference;  ///< absent: no comparison in summary.json
 };

@@ -48,7 +48,7 @@ VehicleConfig LoadVehicleConfig(const ConfigNode& node) {
   } else {
     node.MarkUsed("rcs");
   }
-  node.MarkUsed("hda");  // the hazard tolerances: LoadHdaVehicleConfig (hda/hda.h)
+  v.hda = LoadHdaVehicleConfig(node);
   const double weight_n = v.dry_mass_kg() * kLunarSurfaceGravity_mps2;
   if (v.max_thrust_n() <= weight_n) {
     node.Fail(

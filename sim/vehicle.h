@@ -18,6 +18,7 @@
 #include <string>
 
 #include "core/config.h"
+#include "hda/hda.h"
 
 namespace trnsim {
 
@@ -40,7 +41,8 @@ struct VehicleConfig {
   double propellant_kg = 0.0;  ///< usable descent propellant at the start
   EngineConfig main_engine;
   bool has_rcs = false;
-  EngineConfig rcs;  ///< listed, unused by the 3DOF dynamics
+  EngineConfig rcs;      ///< listed, unused by the 3DOF dynamics
+  HdaVehicleConfig hda;  ///< hazard tolerances (the optional `hda` block)
 
   double dry_mass_kg() const { return mass_kg - propellant_kg; }
   double max_thrust_n() const {

@@ -27,3 +27,6 @@ trnsim_add_test(sim_montecarlo SOURCES montecarlo_test.cpp LIBS trnsim::montecar
 trnsim_add_test(sim_mc_cli SOURCES mc_cli_test.cpp LIBS trnsim::core nlohmann_json::nlohmann_json
   LABELS e2e)
 target_compile_definitions(test_sim_mc_cli PRIVATE TRNSIM_CLI_PATH="$<TARGET_FILE:trnsim>")
+# --- hazard detection and avoidance in the loop (a whole descent) ---
+trnsim_add_test(sim_hda_loop SOURCES hda_loop_test.cpp LIBS trnsim::env nlohmann_json::nlohmann_json
+  LABELS e2e)
