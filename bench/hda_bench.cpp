@@ -7,7 +7,6 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
-#include <cstdlib>
 #include <random>
 
 #include "hda/hda.h"
@@ -31,8 +30,6 @@ struct Scene {
   HdaConfig config;
   Scene() {
     config.max_region_size_m = 100.0;
-    if (const char* v = std::getenv("HDA_VOXEL")) config.voxel_leaf_m = std::atof(v);
-    if (const char* k = std::getenv("HDA_K")) config.outlier_neighbours = std::atoi(k);
     std::mt19937_64 rng(1);
     std::normal_distribution<double> noise(0.0, 0.02);
     const double tile = 34.0, step = 0.075;
@@ -70,11 +67,13 @@ void BM_HdaNineFrames100m(benchmark::State& state) {
 }
 BENCHMARK(BM_HdaNineFrames100m)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
-// The filters alone: voxel grid only (arg 0) and voxel grid + outlier removal (arg 1).
+// The filters alone: voxel grid only (arg 0), voxel grid + outlier removal
+// on the bucket grid (arg 1, the default) or with PCL's k-d tree filter (arg 2).
 void BM_HdaPointFilters(benchmark::State& state) {
   const Scene& s = GetScene();
   HdaConfig c = s.config;
   if (state.range(0) == 0) c.outlier_neighbours = 0;
+  if (state.range(0) == 2) c.outlier_method = OutlierMethod::kPcl;
   size_t kept = 0;
   for (auto _ : state) {
     kept = FilterPoints(s.points_L, c).size();
@@ -85,6 +84,7 @@ void BM_HdaPointFilters(benchmark::State& state) {
 BENCHMARK(BM_HdaPointFilters)
     ->Arg(0)
     ->Arg(1)
+    ->Arg(2)
     ->Unit(benchmark::kMillisecond)
     ->MeasureProcessCPUTime();
 
