@@ -5,8 +5,9 @@
 // site of the robotic lander (4 m footprint, 0.30 m / 10 deg). Per seed the
 // per-cell false-negative rate for hazards (>= 0.30 m relief or > 10 deg)
 // and whether the chosen site is truly safe are scored against the terrain.
-// TRNSIM_HDA_SEEDS (default 3) sets the number of seeds and
-// TRNSIM_HDA_FOOTPRINT_M the footprint; with a seed count the test prints one
+// TRNSIM_HDA_SEEDS (default 3) sets the number of seeds,
+// TRNSIM_HDA_FIRST_SEED the first (default 1) and TRNSIM_HDA_FOOTPRINT_M the
+// footprint; with a seed count the test prints one
 // line per seed and the totals (docs/performance.md).
 
 #include <gtest/gtest.h>
@@ -75,6 +76,9 @@ SeedOutcome RunSeed(uint64_t seed, const HdaVehicleConfig& vehicle) {
 TEST(HdaSeeds, FalseNegativesAndSiteSafetyOnRockyProceduralTerrain) {
   const char* env = std::getenv("TRNSIM_HDA_SEEDS");
   const int seeds = env ? std::atoi(env) : 3;
+  // TRNSIM_HDA_FIRST_SEED: the first seed (default 1), to split a long loop.
+  const char* first_env = std::getenv("TRNSIM_HDA_FIRST_SEED");
+  const int first = first_env ? std::atoi(first_env) : 1;
   HdaVehicleConfig robotic;
   robotic.footprint_diameter_m = 4.0;
   // TRNSIM_HDA_FOOTPRINT_M: another footprint diameter (12 for the LSAM).
@@ -83,7 +87,7 @@ TEST(HdaSeeds, FalseNegativesAndSiteSafetyOnRockyProceduralTerrain) {
   int64_t fn = 0, pos = 0;
   int ok = 0, safe = 0;
   double worst_fn_rate = 0.0;
-  for (int s = 1; s <= seeds; ++s) {
+  for (int s = first; s < first + seeds; ++s) {
     const SeedOutcome o = RunSeed(static_cast<uint64_t>(s), robotic);
     fn += o.score.false_negative;
     pos += o.score.false_negative + o.score.true_positive;
@@ -98,6 +102,7 @@ TEST(HdaSeeds, FalseNegativesAndSiteSafetyOnRockyProceduralTerrain) {
           static_cast<long long>(o.score.false_negative + o.score.true_positive),
           o.score.false_positive_rate,
           o.result.ok() ? (o.score.site_truly_safe ? "truly safe" : "NOT SAFE") : "-");
+      std::fflush(stdout);
     }
     // Never a site claimed safe on a hazard.
     if (o.result.ok()) {
