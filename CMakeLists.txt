@@ -57,6 +57,7 @@ add_subdirectory(sensors)
 add_subdirectory(nav)
 add_subdirectory(guidance)
 add_subdirectory(trn)
+add_subdirectory(hda)
 add_subdirectory(sim)
 add_subdirectory(apps)
 

@@ -39,3 +39,8 @@ target_link_libraries(trnsim PRIVATE trnsim::montecarlo)
 # --- trn: trnsim trn register|map|fix ---
 target_sources(trnsim PRIVATE cmd_trn.cpp)
 target_link_libraries(trnsim PRIVATE trnsim::trn)
+# --- hda: trnsim hda (hazard maps from flash-LIDAR frames) ---
+target_sources(trnsim PRIVATE cmd_hda.cpp)
+target_link_libraries(trnsim PRIVATE trnsim::hda)
+set_source_files_properties(cmd_hda.cpp PROPERTIES
+  COMPILE_DEFINITIONS TRNSIM_DATA_DIR="${TRNSIM_SOURCE_ROOT}/data")

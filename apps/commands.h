@@ -18,6 +18,7 @@ void AddLidarCommand(CliCommand& app);
 void AddRenderCommand(CliCommand& app);
 void AddMcCommand(CliCommand& app);
 void AddTrnCommand(CliCommand& app);
+void AddHdaCommand(CliCommand& app);
 
 /// Thrown by a command for a usage error found after parsing (exit code 2).
 struct UsageError : std::runtime_error {

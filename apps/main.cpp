@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   trnsim::apps::AddRenderCommand(commands);
   trnsim::apps::AddMcCommand(commands);
   trnsim::apps::AddTrnCommand(commands);
+  trnsim::apps::AddHdaCommand(commands);
 
   try {
     app.parse(argc, argv);

@@ -27,3 +27,5 @@ trnsim_add_bench(imu SOURCES imu_bench.cpp LIBS trnsim::sensors)
 trnsim_add_bench(nav SOURCES nav_bench.cpp LIBS trnsim::sim trnsim::nav)
 # --- trn benchmarks ---
 trnsim_add_bench(trn SOURCES trn_bench.cpp LIBS trnsim::trn)
+# --- hda benchmarks ---
+trnsim_add_bench(hda SOURCES hda_bench.cpp LIBS trnsim::hda trnsim::env)

@@ -20,3 +20,6 @@ trnsim_add_test(bad_input_cli SOURCES bad_input_cli_test.cpp
 target_compile_definitions(test_bad_input_cli PRIVATE TRNSIM_CLI_PATH="$<TARGET_FILE:trnsim>")
 # --- trn: map, register, fix ---
 trnsim_add_test(trn_cli SOURCES trn_cli_test.cpp LIBS trnsim::render nlohmann_json::nlohmann_json)
+# --- hda: frames of `trnsim lidar` into hazard maps ---
+trnsim_add_test(hda_cli SOURCES hda_cli_test.cpp LIBS trnsim::sensors trnsim::env nlohmann_json::nlohmann_json
+  LABELS e2e)

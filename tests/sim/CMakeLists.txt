@@ -36,3 +36,6 @@ trnsim_add_test(sim_closed_loop SOURCES closed_loop_test.cpp LIBS trnsim::core n
 trnsim_add_test(sim_faults SOURCES faults_test.cpp LIBS trnsim::sim)
 # --- trn: the TRN model along nominal_lsam_trn ---
 trnsim_add_test(sim_trn_model SOURCES trn_model_test.cpp LIBS trnsim::sim LABELS e2e)
+# --- hazard detection and avoidance in the loop (a whole descent) ---
+trnsim_add_test(sim_hda_loop SOURCES hda_loop_test.cpp LIBS trnsim::env nlohmann_json::nlohmann_json
+  LABELS e2e)
