@@ -95,7 +95,12 @@ LoadedFrame LoadFrame(const fs::path& dir) {
                                    j["site"].at("lon_deg").get<double>());
     }
   } catch (const nlohmann::json::exception& e) {
-    throw DataError(json_path, fmt::format("malformed frame sidecar: {}", e.what()));
+    // nlohmann's text without its "[json.exception.type.id] " prefix.
+    std::string what = e.what();
+    if (what.rfind("[json.exception.", 0) == 0 && what.find("] ") != std::string::npos) {
+      what = what.substr(what.find("] ") + 2);
+    }
+    throw DataError(json_path, fmt::format("malformed frame sidecar: {}", what));
   }
   const PointCloudFile pc = ReadPcd(cloud_path);
   int ix = -1, iy = -1, iz = -1;

@@ -52,6 +52,10 @@ std::string Replace(std::string text, const std::string& from, const std::string
 
 fs::path Src() { return testing::SourceDir(); }
 
+// A frame.json of `trnsim lidar` reduced to the sensor pose.
+constexpr const char* kFrameJson =
+    "{\"X_MS\": {\"R\": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], \"p_m\": [1737400, 0, 0]}}\n";
+
 // The nominal scenario with edits, as DIR/s.yaml (vehicle path absolute).
 std::function<void(const fs::path&)> Scenario(
     std::vector<std::pair<std::string, std::string>> edits) {
@@ -337,6 +341,49 @@ std::vector<Case> Cases() {
                                      "resolution: [128, 128]", "resolution: [100000, 100000]"));
        },
        "{trnsim} lidar --dem small.vrt --pose '0 0 100 0 0 0' --sensor l.yaml --out r",
+       {}},
+      // --- trnsim hda: frame folders ---
+      {"hda-no-frame-json",
+       "HDA frame folder without frame.json",
+       [](const fs::path& dir) { fs::create_directories(dir / "f"); },
+       "{trnsim} hda --frames f --vehicle lsam --out o",
+       {}},
+      {"hda-no-cloud",
+       "HDA frame folder without its point cloud",
+       File("frame.json", kFrameJson),
+       "{trnsim} hda --frames . --vehicle lsam --out o",
+       {}},
+      {"hda-bad-frame-json",
+       "HDA frame.json without the sensor pose",
+       [](const fs::path& dir) {
+         File("frame.json", "{}")(dir);
+         WritePcd(dir / "cloud_M.pcd", {Eigen::Vector3d(1, 2, 3)}, {}, false);
+       },
+       "{trnsim} hda --frames . --vehicle lsam --out o",
+       {}},
+      {"hda-corrupt-pcd",
+       "HDA frame whose PCD declares SIZE 2 for a float",
+       [](const fs::path& dir) {
+         File("frame.json", kFrameJson)(dir);
+         File("cloud_M.pcd", "FIELDS x\nSIZE 2\nTYPE F\nCOUNT 1\nPOINTS 1\nDATA binary\nab")(dir);
+       },
+       "{trnsim} hda --frames . --vehicle lsam --out o",
+       {}},
+      {"hda-unknown-vehicle",
+       "HDA for a vehicle that is neither shipped nor a file",
+       {},
+       "{trnsim} hda --frames . --vehicle rover --out o",
+       {}},
+      // --- trnsim trn ---
+      {"trn-image-tiny",
+       "TRN image smaller than a template",
+       [](const fs::path& dir) { RgbPng(dir / "i.png"); },
+       "{trnsim} trn register --map i.png --image i.png",
+       {}},
+      {"trn-image-garbage",
+       "TRN map that is not an image",
+       File("m.png", "garbage\n"),
+       "{trnsim} trn register --map m.png --image m.png",
        {}},
       // --- readers no command uses yet (library: the DataError's text) ---
       {"pcd-truncated", "PCD whose data is cut short",
