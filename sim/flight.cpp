@@ -350,6 +350,7 @@ class Flight {
     ctx.terrain = world_.terrain;
     ctx.ray_caster = world_.ray_caster;
     ctx.landing_frame = world_.landing_frame;
+    ctx.estimate = &fsw_.estimate();
     TruthExtras extras;
     extras.mass_kg = s[6];
     extras.f_B_mps2 = thrust_ > 0.0 ? Eigen::Vector3d(k.R_MB.transpose() * u_M_ * (thrust_ / s[6]))

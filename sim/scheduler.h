@@ -45,6 +45,7 @@
 
 #include "core/config.h"
 #include "core/measurement.h"
+#include "core/nav_estimate.h"
 #include "core/rng.h"
 #include "core/sim_time.h"
 #include "core/state.h"
@@ -61,6 +62,9 @@ struct ModelContext {
   const TerrainSource* terrain = nullptr;  ///< truth terrain
   const RayCaster* ray_caster = nullptr;   ///< ray queries against the truth terrain
   const LandingFrame* landing_frame = nullptr;
+  /// The flight software's latest navigation estimate (onboard knowledge, at
+  /// or before the tick); null outside a flight.
+  const NavEstimate* estimate = nullptr;
 };
 
 /// Truth at a tick, beyond the kinematic state: what the IMU needs.

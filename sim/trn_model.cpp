@@ -3,10 +3,13 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <string_view>
 #include <vector>
 
 #include "core/errors.h"
@@ -26,6 +29,16 @@ struct TrnMapSpec {
   double gsd_m = 12.0;
 };
 
+/// Where the registration's prior pose comes from.
+enum class TrnPrior {
+  kNavigation,  ///< the flight software's navigation estimate and its covariance
+  kTruthError,  ///< the true pose plus a drawn error of prior_sigma_m
+};
+
+constexpr std::string_view TrnPriorToString(TrnPrior p) {
+  return p == TrnPrior::kNavigation ? "navigation" : "truth_error";
+}
+
 struct TrnModelConfig {
   CameraConfig camera;
   std::set<FlightPhase> phases;
@@ -35,7 +48,11 @@ struct TrnModelConfig {
   double sun_el_rad = 20.0 * kDegToRad;
   Eigen::Vector2d map_sun_offset_rad = Eigen::Vector2d::Zero();
   trn::RegistrationMethod method = trn::RegistrationMethod::kAuto;
-  double prior_sigma_m = 100.0;
+  TrnPrior prior = TrnPrior::kNavigation;
+  double prior_sigma_m = 100.0;  ///< truth_error: the drawn error's horizontal 1-sigma
+  /// navigation: the clamp on the 1-sigma taken from the estimate's covariance.
+  double prior_sigma_min_m = 25.0;
+  double prior_sigma_max_m = 1000.0;
   std::vector<TrnMapSpec> maps;
   std::filesystem::path map_cache;
 };
@@ -85,12 +102,33 @@ class TrnModel final : public ScheduledModel {
         local.X_ML() * MakeViewPoseInL(local.ToL(truth.p_MB_M), rpy[0], rpy[1], rpy[2]);
     const Eigen::Vector3d to_sun_M = CalcSunDirectionFromAzEl(L, cfg_.sun_az_rad, cfg_.sun_el_rad);
     const CameraFrame f = camera_->CalcFrame(X_MC, to_sun_M, t, &rng_);
-    // The prior pose: truth moved by the modelled navigation error.
+    // The prior pose (the attitude is known onboard: the true one).
     Pose X_MC_prior = X_MC;
-    const Eigen::Vector3d err_L(rng_.Normal(0.0, cfg_.prior_sigma_m),
-                                rng_.Normal(0.0, cfg_.prior_sigma_m),
-                                rng_.Normal(0.0, 0.25 * cfg_.prior_sigma_m));
-    X_MC_prior.translation() += L.R_ML() * err_L;
+    double prior_sigma_m = cfg_.prior_sigma_m;
+    bool have_prior = true;
+    if (cfg_.prior == TrnPrior::kTruthError) {
+      // Truth moved by the modelled navigation error.
+      const Eigen::Vector3d err_L(rng_.Normal(0.0, cfg_.prior_sigma_m),
+                                  rng_.Normal(0.0, cfg_.prior_sigma_m),
+                                  rng_.Normal(0.0, 0.25 * cfg_.prior_sigma_m));
+      X_MC_prior.translation() += L.R_ML() * err_L;
+    } else if (ctx.estimate != nullptr && ctx.estimate->valid) {
+      // The navigation estimate propagated with its velocity to the frame
+      // time, plus the camera's offset from the vehicle origin; the sigma is
+      // the larger axis of its horizontal position covariance (local ENU).
+      const NavEstimate& est = *ctx.estimate;
+      const Eigen::Vector3d p_MB_est = est.p_MB_M + est.v_MB_M * (t.seconds() - est.t_s);
+      X_MC_prior.translation() = p_MB_est + (X_MC.translation() - truth.p_MB_M);
+      const Eigen::Matrix3d R_ML = local.R_ML();
+      const Eigen::Matrix2d cov_h =
+          (R_ML.transpose() * est.covariance.topLeftCorner<3, 3>() * R_ML).topLeftCorner<2, 2>();
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(0.5 * (cov_h + cov_h.transpose()));
+      const double s = std::sqrt(std::max(eig.eigenvalues().maxCoeff(), 0.0));
+      prior_sigma_m = std::clamp(std::isfinite(s) ? s : cfg_.prior_sigma_max_m,
+                                 cfg_.prior_sigma_min_m, cfg_.prior_sigma_max_m);
+    } else {
+      have_prior = false;
+    }
 
     TrnFixMeasurement m;
     m.sensor = name_;
@@ -101,6 +139,8 @@ class TrnModel final : public ScheduledModel {
     trn::PositionFix fix;
     if (!f.valid) {
       m.reason = "no frame: " + f.flag;
+    } else if (!have_prior) {
+      m.reason = "no navigation estimate for the prior";
     } else {
       trn::PositionFixer* fixer = ChooseFixer(X_MC, h);
       if (fixer == nullptr) {
@@ -110,7 +150,11 @@ class TrnModel final : public ScheduledModel {
         img.width = f.dn.width;
         img.height = f.dn.height;
         img.pixels.assign(f.dn.pixels.begin(), f.dn.pixels.end());
+        fixer->set_prior_sigma_m(prior_sigma_m);
         fix = fixer->CalcFix(img, ToPinhole(f.intrinsics), X_MC_prior);
+        spdlog::debug("{}: t = {:.1f} s prior ({}) {:.1f} m off truth, sigma {:.1f} m", name_,
+                      t.seconds(), TrnPriorToString(cfg_.prior),
+                      (X_MC_prior.translation() - X_MC.translation()).norm(), prior_sigma_m);
         m.method = trn::RegistrationMethodToString(fix.registration.method);
         m.inliers = fix.registration.inliers;
         m.score = fix.registration.score;
@@ -293,8 +337,21 @@ void RegisterTrnModel(ScheduledModelRegistry* registry) {
         } catch (const ConfigError& e) {
           cfg.Fail("method", e.message());
         }
+        std::string prior = "navigation";
+        cfg.Read("prior", &prior);
+        if (prior == "navigation") {
+          c.prior = TrnPrior::kNavigation;
+        } else if (prior == "truth_error") {
+          c.prior = TrnPrior::kTruthError;
+        } else {
+          cfg.Fail("prior", fmt::format("unknown prior '{}' (navigation or truth_error)", prior));
+        }
         cfg.Read("prior_sigma_m", &c.prior_sigma_m);
         cfg.CheckPositive("prior_sigma_m", c.prior_sigma_m);
+        cfg.Read("prior_sigma_min_m", &c.prior_sigma_min_m);
+        cfg.CheckPositive("prior_sigma_min_m", c.prior_sigma_min_m);
+        cfg.Read("prior_sigma_max_m", &c.prior_sigma_max_m);
+        cfg.CheckRange("prior_sigma_max_m", c.prior_sigma_max_m, c.prior_sigma_min_m, 1e6);
         if (cfg.Has("map_cache")) cfg.ReadPath("map_cache", &c.map_cache);
         cfg.Require("maps");
         for (const ConfigNode& m : cfg.Sequence("maps")) {

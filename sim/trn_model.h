@@ -10,10 +10,17 @@
 // (camera position in L; truth from this model's truth side, never given to
 // the registration).
 //
-// The prior: the navigation pose TRN starts from is the true camera pose
-// with a horizontal error drawn N(0, prior_sigma_m) per axis (and a vertical
-// one of a quarter of that) each frame, from the model's random stream; the
-// attitude is known onboard (3DOF: a nadir camera).
+// The prior: the pose TRN starts from (the attitude is known onboard, 3DOF:
+// a nadir camera). `prior: navigation` (the default): the flight software's
+// latest navigation estimate, propagated with its velocity to the frame time,
+// plus the camera's offset; its 1-sigma (search radius and consistency gate)
+// is the larger axis of the estimate's horizontal position covariance in the
+// local ENU, clamped to [prior_sigma_min_m, prior_sigma_max_m]; frames
+// before the flight software has a valid estimate publish an invalid fix.
+// `prior: truth_error`: the true camera pose with a horizontal error drawn
+// N(0, prior_sigma_m) per axis (and a vertical one of a quarter of that)
+// each frame, from the model's random stream (the registration's accuracy
+// from a known prior error, independent of any navigation).
 //
 // Maps: built at the first frame from the run's terrain (trn/map_database.h),
 // each map's sun = the descent's sun + map_sun_offset_deg; or read from and
@@ -34,7 +41,10 @@
 //     sun_elevation_deg: 20
 //     map_sun_offset_deg: [20, 5]         # azimuth, elevation added for the maps
 //     method: auto                        # orb | akaze | sift | ncc | auto
-//     prior_sigma_m: 100
+//     prior: navigation                   # navigation | truth_error
+//     prior_sigma_m: 100                  # truth_error: the drawn error's 1-sigma
+//     prior_sigma_min_m: 25               # navigation: the clamp on the sigma
+//     prior_sigma_max_m: 1000
 //     maps:                               # centre east/north in L, size, GSD
 //       - {center_m: [-20000, 0], size_m: [44000, 10000], gsd_m: 12}
 //       - {center_m: [-6000, 0], size_m: [14000, 6000], gsd_m: 6}

@@ -105,6 +105,11 @@ PositionFixer::PositionFixer(const MapDatabase& map, FixConfig config)
 
 PositionFixer::~PositionFixer() = default;
 
+void PositionFixer::set_prior_sigma_m(double sigma_m) {
+  TRNSIM_DEMAND(sigma_m > 0 && std::isfinite(sigma_m));
+  config_.prior_sigma_m = sigma_m;
+}
+
 namespace {
 
 // Intersection of the ray c + t u (t > 0) with the map's DEM (NaN on a miss).

@@ -102,6 +102,9 @@ class PositionFixer {
   PositionFix CalcFix(const GrayImage& image, const PinholeCamera& camera, const Pose& X_MC_prior);
 
   const FixConfig& config() const { return config_; }
+  /// Sets the prior's horizontal 1-sigma for the next fixes (> 0): a prior
+  /// from a navigation filter whose uncertainty changes along the descent.
+  void set_prior_sigma_m(double sigma_m);
 
  private:
   const MapDatabase& map_;

@@ -49,6 +49,7 @@ sensors:
     sun_elevation_deg: 20
     map_sun_offset_deg: [20, 5]   # the maps' sun: azimuth 110 deg, elevation 25 deg
     method: auto
+    prior: truth_error            # perfect navigation: a drawn 100 m prior error, not truth
     prior_sigma_m: 100
     maps:
       - {center_m: [-19000, 0], size_m: [40000, 9600], gsd_m: 12}

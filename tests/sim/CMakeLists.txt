@@ -34,6 +34,9 @@ target_compile_definitions(test_sim_kill_safety PRIVATE TRNSIM_CLI_PATH="$<TARGE
 trnsim_add_test(sim_closed_loop SOURCES closed_loop_test.cpp LIBS trnsim::core nlohmann_json::nlohmann_json
   LABELS e2e)
 trnsim_add_test(sim_faults SOURCES faults_test.cpp LIBS trnsim::sim)
+# --- trn in the loop: the navigation filter fusing the fixes (closed_loop_lsam_trn) ---
+trnsim_add_test(sim_closed_loop_trn SOURCES closed_loop_trn_test.cpp LIBS trnsim::core
+  nlohmann_json::nlohmann_json LABELS e2e)
 # --- trn: the TRN model along nominal_lsam_trn ---
 trnsim_add_test(sim_trn_model SOURCES trn_model_test.cpp LIBS trnsim::sim LABELS e2e)
 # --- hazard detection and avoidance in the loop (a whole descent) ---

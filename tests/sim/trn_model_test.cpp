@@ -116,6 +116,11 @@ TEST(TrnModel, RejectsBadConfigurationNamingTheKey) {
   };
   expect_key("method: auto", "method: surf", "method");
   expect_key("prior_sigma_m: 100", "prior_sigma_m: -1", "prior_sigma_m");
+  expect_key("prior: truth_error", "prior: guess", "prior");
+  expect_key("prior: truth_error", "prior: navigation\n    prior_sigma_min_m: 0",
+             "prior_sigma_min_m");
+  expect_key("prior: truth_error", "prior: navigation\n    prior_sigma_max_m: 10",
+             "prior_sigma_max_m");
   expect_key("map_sun_offset_deg: [20, 5]", "map_sun_offset_deg: [20, 80]", "map_sun_offset_deg");
 }
 
