@@ -51,7 +51,7 @@ struct TrnModelConfig {
   TrnPrior prior = TrnPrior::kNavigation;
   double prior_sigma_m = 100.0;  ///< truth_error: the drawn error's horizontal 1-sigma
   /// navigation: the clamp on the 1-sigma taken from the estimate's covariance.
-  double prior_sigma_min_m = 25.0;
+  double prior_sigma_min_m = 100.0;
   double prior_sigma_max_m = 1000.0;
   std::vector<TrnMapSpec> maps;
   std::filesystem::path map_cache;

@@ -43,7 +43,7 @@
 //     method: auto                        # orb | akaze | sift | ncc | auto
 //     prior: navigation                   # navigation | truth_error
 //     prior_sigma_m: 100                  # truth_error: the drawn error's 1-sigma
-//     prior_sigma_min_m: 25               # navigation: the clamp on the sigma
+//     prior_sigma_min_m: 100              # navigation: the clamp on the sigma
 //     prior_sigma_max_m: 1000
 //     maps:                               # centre east/north in L, size, GSD
 //       - {center_m: [-20000, 0], size_m: [44000, 10000], gsd_m: 12}

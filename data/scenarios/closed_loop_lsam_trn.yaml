@@ -55,7 +55,7 @@ sensors:
     map_sun_offset_deg: [20, 5]   # the maps' sun: azimuth 110 deg, elevation 25 deg
     method: auto
     prior: navigation             # the filter's estimate and covariance
-    prior_sigma_min_m: 25
+    prior_sigma_min_m: 100        # the search never narrower than the 100 m of nominal_lsam_trn
     prior_sigma_max_m: 1000
     maps:
       - {center_m: [-19000, 0], size_m: [40000, 9600], gsd_m: 12}
