@@ -4,10 +4,11 @@
 # (render/gl_renderer.cpp without EGL: its config strings only; no Embree).
 # The configuration loaders share their .cpp files with the models they
 # configure, so the closure of those objects is built too (the integrator, the
-# flight software, the ray-cast renderer), and --gc-sections drops what no
-# target reaches. Each target runs under CTest label `fuzz` for
-# TRNSIM_FUZZ_SECONDS (60) on its seed corpus (fuzz/corpus/NAME, files made
-# by the project's own writers, plus the regression inputs of crashes found).
+# flight software, the navigation filter, the ray-cast renderer), and
+# --gc-sections drops what no target reaches. Each target runs under CTest
+# label `fuzz` for TRNSIM_FUZZ_SECONDS (60) on its seed corpus
+# (fuzz/corpus/NAME, files made by the project's own writers, plus the
+# regression inputs of crashes found).
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "TRNSIM_BUILD_FUZZ needs clang (cmake --preset fuzz uses clang-14)")
 endif()
@@ -26,7 +27,7 @@ set(TRNSIM_FUZZ_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=undefin
 # The readers and the configuration loaders, and what their objects call.
 set(TRNSIM_FUZZ_SOURCES
   core/config.cpp core/errors.cpp core/frames.cpp core/log.cpp core/memory.cpp core/output.cpp
-  core/rng.cpp
+  core/rng.cpp core/threads.cpp
   env/moon.cpp env/gravity_field.cpp env/gravity_builtin.cpp env/gravity_sh.cpp
   env/geo_raster.cpp env/terrain.cpp env/dem.cpp env/procedural.cpp env/terrain_stack.cpp
   sensors/point_cloud_io.cpp sensors/lidar_common.cpp sensors/altimeter.cpp
@@ -35,9 +36,10 @@ set(TRNSIM_FUZZ_SOURCES
   render/photometry.cpp render/gl_renderer.cpp render/scene_renderer.cpp render/image_io.cpp
   render/raycast_renderer.cpp render/terrain_mesh.cpp
   guidance/descent_guidance.cpp guidance/phase.cpp
-  nav/nav_source.cpp
+  nav/nav_source.cpp nav/nav_filter.cpp nav/ekf.cpp
+  hda/hda_config.cpp
   sim/scenario.cpp sim/vehicle.cpp sim/targeter.cpp sim/dispersion.cpp sim/flight.cpp
-  sim/flight_software.cpp sim/integrator.cpp sim/scheduler.cpp
+  sim/flight_software.cpp sim/integrator.cpp sim/scheduler.cpp sim/faults.cpp
   apps/csv_readers.cpp)
 list(TRANSFORM TRNSIM_FUZZ_SOURCES PREPEND ${TRNSIM_FUZZ_ROOT}/)
 add_library(trnsim_fuzz_readers STATIC ${TRNSIM_FUZZ_SOURCES})
