@@ -409,6 +409,22 @@ std::string FormatTerrain(const TerrainStackConfig& t) {
 
 }  // namespace
 
+namespace {
+
+// Appends "key:" and the YAML text `dump` indented by two spaces, line by line.
+void AppendBlock(const std::string& key, const std::string& dump, std::string* out) {
+  *out += key + ":\n";
+  size_t pos = 0;
+  while (pos < dump.size()) {
+    const size_t nl = dump.find('\n', pos);
+    *out += "  " + dump.substr(pos, nl == std::string::npos ? std::string::npos : nl - pos) + "\n";
+    if (nl == std::string::npos) break;
+    pos = nl + 1;
+  }
+}
+
+}  // namespace
+
 std::string FormatResolvedScenario(const ScenarioConfig& s) {
   const auto& v = s.vehicle;
   const auto& g = s.guidance;
@@ -493,26 +509,10 @@ std::string FormatResolvedScenario(const ScenarioConfig& s) {
       FormatDouble(t.optimize_max_throttle), FormatDouble(t.optimize_min_ignition_throttle),
       t.optimize_iterations, FormatDouble(t.scan_start_fraction), FormatDouble(t.scan_growth));
   if (s.hda) {
-    out += "hda:\n";
-    const std::string dump = s.hda->Dump();
-    size_t pos = 0;
-    while (pos < dump.size()) {
-      const size_t nl = dump.find('\n', pos);
-      out += "  " + dump.substr(pos, nl == std::string::npos ? std::string::npos : nl - pos) + "\n";
-      if (nl == std::string::npos) break;
-      pos = nl + 1;
-    }
+    AppendBlock("hda", s.hda->Dump(), &out);
   }
   if (s.sensors) {
-    out += "sensors:\n";
-    std::string dump = s.sensors->DumpResolvingFilePaths();  // sensor files, absolute
-    size_t pos = 0;
-    while (pos < dump.size()) {
-      const size_t nl = dump.find('\n', pos);
-      out += "  " + dump.substr(pos, nl == std::string::npos ? std::string::npos : nl - pos) + "\n";
-      if (nl == std::string::npos) break;
-      pos = nl + 1;
-    }
+    AppendBlock("sensors", s.sensors->DumpResolvingFilePaths(), &out);  // sensor files, absolute
   }
   out +=
       fmt::format("output: {{rate_hz: {}, terrain_map_half_width_m: {}, terrain_map_points: {}}}\n",
