@@ -40,7 +40,7 @@ target_link_libraries(trnsim PRIVATE trnsim::montecarlo)
 target_sources(trnsim PRIVATE cmd_trn.cpp)
 target_link_libraries(trnsim PRIVATE trnsim::trn)
 # --- hda: trnsim hda (hazard maps from flash-LIDAR frames) ---
-target_sources(trnsim PRIVATE cmd_hda.cpp)
+target_sources(trnsim PRIVATE cmd_hda.cpp hda_frame_json.cpp)
 target_link_libraries(trnsim PRIVATE trnsim::hda)
-set_source_files_properties(cmd_hda.cpp PROPERTIES
+set_source_files_properties(cmd_hda.cpp cli_util.cpp PROPERTIES
   COMPILE_DEFINITIONS TRNSIM_DATA_DIR="${TRNSIM_SOURCE_ROOT}/data")

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <filesystem>
 #include <sstream>
 
 #include "apps/commands.h"
@@ -59,6 +60,14 @@ LandingFrame ResolveSite(const TerrainSource& dem, const std::string& dem_path,
 Pose ParseViewPose(const std::string& pose) {
   const std::vector<double> p = ParseNumbers(pose, "--pose", 6);
   return MakeViewPoseInL({p[0], p[1], p[2]}, p[3] * kDegToRad, p[4] * kDegToRad, p[5] * kDegToRad);
+}
+
+std::string ResolveShippedData(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (path.rfind("data/", 0) != 0 || fs::exists(path, ec)) return path;
+  const fs::path src = fs::path(TRNSIM_DATA_DIR) / path.substr(5);
+  return fs::exists(src, ec) ? src.string() : path;
 }
 
 }  // namespace trnsim::apps

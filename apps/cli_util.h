@@ -25,4 +25,9 @@ LandingFrame ResolveSite(const TerrainSource& dem, const std::string& dem_path,
 /// convention of MakeViewPoseInL (render/scene_renderer.h).
 Pose ParseViewPose(const std::string& pose);
 
+/// A shipped data file named as from the repository root ("data/..."): the
+/// path itself when it exists, else the same file of the source tree the
+/// program was built from, so that the defaults work from any folder.
+std::string ResolveShippedData(const std::string& path);
+
 }  // namespace trnsim::apps

@@ -25,8 +25,10 @@
 
 #include "apps/cli_util.h"
 #include "apps/commands.h"
+#include "apps/hda_frame_json.h"
 #include "core/config.h"
 #include "core/errors.h"
+#include "core/output.h"
 #include "env/dem.h"
 #include "hda/hda.h"
 #include "sensors/lidar_io.h"
@@ -67,18 +69,6 @@ struct LoadedFrame {
   std::optional<Eigen::Vector2d> site_deg;
 };
 
-Pose PoseOfJson(const nlohmann::json& j) {
-  Pose X = Pose::Identity();
-  Eigen::Matrix3d R;
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) R(r, c) = j.at("R").at(r).at(c).get<double>();
-  X.linear() = R;
-  X.translation() =
-      Eigen::Vector3d(j.at("p_m").at(0).get<double>(), j.at("p_m").at(1).get<double>(),
-                      j.at("p_m").at(2).get<double>());
-  return X;
-}
-
 LoadedFrame LoadFrame(const fs::path& dir) {
   if (!fs::is_directory(dir)) throw DataError(dir, "no such frame folder");
   const fs::path json_path = dir / "frame.json";
@@ -86,22 +76,9 @@ LoadedFrame LoadFrame(const fs::path& dir) {
   if (!fs::is_regular_file(json_path)) throw DataError(dir, "not a frame folder (no frame.json)");
   if (!fs::is_regular_file(cloud_path)) throw DataError(dir, "not a frame folder (no cloud_M.pcd)");
   LoadedFrame f;
-  try {
-    std::ifstream in(json_path);
-    const nlohmann::json j = nlohmann::json::parse(in);
-    f.frame.X_MS = PoseOfJson(j.at("X_MS"));
-    if (j.contains("site")) {
-      f.site_deg = Eigen::Vector2d(j["site"].at("lat_deg").get<double>(),
-                                   j["site"].at("lon_deg").get<double>());
-    }
-  } catch (const nlohmann::json::exception& e) {
-    // nlohmann's text without its "[json.exception.type.id] " prefix.
-    std::string what = e.what();
-    if (what.rfind("[json.exception.", 0) == 0 && what.find("] ") != std::string::npos) {
-      what = what.substr(what.find("] ") + 2);
-    }
-    throw DataError(json_path, fmt::format("malformed frame sidecar: {}", what));
-  }
+  const HdaFrameJson sidecar = ParseHdaFrameJson(ReadTextFile(json_path), json_path);
+  f.frame.X_MS = sidecar.X_MS;
+  f.site_deg = sidecar.site_deg;
   const PointCloudFile pc = ReadPcd(cloud_path);
   int ix = -1, iy = -1, iz = -1;
   for (size_t k = 0; k < pc.fields.size(); ++k) {

@@ -104,7 +104,7 @@ void RenderSingle(const RenderArgs& a) {
   if (a.pose.empty()) throw UsageError("--pose \"x y z roll pitch yaw\" is required with --dem");
   if (a.out.empty()) throw UsageError("--out DIR is required");
   const Pose X_LC = ParseViewPose(a.pose);
-  const ConfigNode camera_node = ConfigNode::LoadFile(a.camera);
+  const ConfigNode camera_node = ConfigNode::LoadFile(ResolveShippedData(a.camera));
   CameraConfig cfg = LoadCameraConfig(camera_node);
   std::unique_ptr<RasterTerrain> dem = LoadDem(a.dem);
   const LandingFrame L = ResolveSite(*dem, a.dem, a.site);
@@ -145,7 +145,7 @@ void RenderSingle(const RenderArgs& a) {
 
 void RenderAlongScenario(const RenderArgs& args) {
   const std::string& scenario_path = args.scenario;
-  const std::string& camera_path = args.camera;
+  const std::string camera_path = ResolveShippedData(args.camera);
   const std::string& out = args.out;
   if (args.times.empty()) throw UsageError("--times T1,T2,... is required with --scenario");
   const std::vector<double> times = ParseNumbers(args.times, "--times", 0);

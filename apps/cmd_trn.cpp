@@ -139,7 +139,7 @@ void RunMapFromOrtho(const MapArgs& a) {
   c.size_north_m = c.gsd_m * g.rows;
   c.sun_azimuth_rad = a.sun_az_deg * kDegToRad;
   c.sun_elevation_rad = a.sun_el_deg * kDegToRad;
-  c.photometry = LoadCameraConfigFile(a.camera).photometry;
+  c.photometry = LoadCameraConfigFile(ResolveShippedData(a.camera)).photometry;
   const trn::MapDatabase map(c, std::move(ortho), *r,
                              "orthoimage " + a.ortho + " on DEM " + dem->description());
   trn::WriteMapDatabase(map, a.out);
@@ -173,7 +173,7 @@ void RunMap(const MapArgs& a) {
   c.sun_azimuth_rad = a.sun_az_deg * kDegToRad;
   c.sun_elevation_rad = a.sun_el_deg * kDegToRad;
   c.shadows = !a.no_shadows;
-  c.photometry = LoadCameraConfigFile(a.camera).photometry;
+  c.photometry = LoadCameraConfigFile(ResolveShippedData(a.camera)).photometry;
   try {
     c.Validate();
   } catch (const ConfigError& e) {

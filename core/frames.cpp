@@ -1,5 +1,7 @@
 #include "core/frames.h"
 
+#include <fmt/format.h>
+
 #include <cmath>
 
 namespace trnsim {
@@ -40,6 +42,16 @@ Eigen::Matrix3d Skew(const Eigen::Vector3d& a) {
   Eigen::Matrix3d S;
   S << 0, -a.z(), a.y(), a.z(), 0, -a.x(), -a.y(), a.x(), 0;
   return S;
+}
+
+std::string DescribePoseProblem(const Pose& X) {
+  if (!X.matrix().allFinite()) return "has a non-finite entry";
+  const Eigen::Matrix3d R = X.linear();
+  const double off = (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  if (off > 1e-6)
+    return fmt::format("rotation is not orthonormal (R^T R differs from I by {:.3g})", off);
+  if (R.determinant() < 0) return "rotation is a reflection (det R = -1)";
+  return "";
 }
 
 }  // namespace trnsim

@@ -11,6 +11,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <string>
 
 namespace trnsim {
 
@@ -26,6 +27,10 @@ Eigen::Matrix3d RotationFromRollPitchYaw(double roll_rad, double pitch_rad, doub
 
 /// Pose from rotation and translation.
 Pose MakePose(const Eigen::Matrix3d& R_AB, const Eigen::Vector3d& p_AB_A);
+
+/// Why X is not a rigid pose (a non-finite entry, a rotation part that is
+/// not orthonormal to 1e-6 or is a reflection), or "" when it is one.
+std::string DescribePoseProblem(const Pose& X);
 
 /// Skew-symmetric matrix such that Skew(a) * b = a.cross(b).
 Eigen::Matrix3d Skew(const Eigen::Vector3d& a);

@@ -2,6 +2,7 @@
 
 #include <cpl_conv.h>
 #include <cpl_error.h>
+#include <fmt/format.h>
 #include <gdal_priv.h>
 #include <ogr_spatialref.h>
 
@@ -10,6 +11,7 @@
 #include <cstdio>
 #include <limits>
 #include <mutex>
+#include <new>
 #include <stdexcept>
 
 #include "core/config.h"
@@ -123,9 +125,11 @@ double UnwrapNear(double deg, double ref_deg) {
   return ref_deg + std::remainder(d, 360.0);
 }
 
+std::string FormatDeg(double deg) { return fmt::format("{:.6g}", deg); }
+
 }  // namespace
 
-DemProduct ReadDem(const DemConfig& cfg) {
+static DemProduct ReadDemUnguarded(const DemConfig& cfg) {
   const std::filesystem::path& path = cfg.path;
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw DataError(path, "DEM file not found");
@@ -238,6 +242,20 @@ DemProduct ReadDem(const DemConfig& cfg) {
     }
   }
 
+  // The posts must lie on the sphere: latitudes within [-90, 90] deg and at
+  // most one turn of longitude (pixel centres, half a post of slack).
+  const double lat_last = lat0 + (rows - 1.0) * dlat;
+  const double lat_slack = 90.0 + 0.5 * std::abs(dlat) + 1e-6;
+  if (!(std::abs(lat0) <= lat_slack) || !(std::abs(lat_last) <= lat_slack)) {
+    throw DataError(path, "its rows span latitudes " + FormatDeg(lat0) + " to " +
+                              FormatDeg(lat_last) + " deg, outside [-90, 90]");
+  }
+  if (!(cols * std::abs(dlon) <= 360.0 + std::abs(dlon) + 1e-6)) {
+    throw DataError(path, "its " + std::to_string(cols) + " columns of " +
+                              FormatDeg(std::abs(dlon)) +
+                              " deg span more than 360 deg of longitude");
+  }
+
   // Values.
   int has = 0;
   double nodata = band->GetNoDataValue(&has);
@@ -278,7 +296,8 @@ DemProduct ReadDem(const DemConfig& cfg) {
   for (int r = 0; r < rows; ++r) {
     if (band->RasterIO(GF_Read, 0, r, cols, 1, line.data(), cols, 1, GDT_Float64, 0, 0) !=
         CE_None) {
-      throw DataError(path, "read error at row " + std::to_string(r) + QuietGdal::Last());
+      throw DataError(path, "read error at row " + std::to_string(r) +
+                                " (a truncated or corrupt file?)" + QuietGdal::Last());
     }
     for (int c = 0; c < cols; ++c) {
       const double dn = line[c];
@@ -350,6 +369,22 @@ DemProduct ReadDem(const DemConfig& cfg) {
                  out.no_data_count);
   }
   return out;
+}
+
+DemProduct ReadDem(const DemConfig& cfg) {
+  // GDAL's drivers (and PROJ below them) may throw; a file that makes them
+  // is bad input like any other.
+  try {
+    return ReadDemUnguarded(cfg);
+  } catch (const DataError&) {
+    throw;
+  } catch (const ConfigError&) {
+    throw;
+  } catch (const std::bad_alloc&) {
+    throw DataError(cfg.path, "ran out of memory while GDAL read it");
+  } catch (const std::exception& e) {
+    throw DataError(cfg.path, std::string("GDAL failed to read it: ") + e.what());
+  }
 }
 
 std::unique_ptr<RasterTerrain> LoadDem(const DemConfig& cfg) {

@@ -3,7 +3,8 @@
 # project's own writers: `trnsim run` (config.resolved.yaml, trajectory.csv),
 # `trnsim gravity --out` (a points file: its header and columns are the input
 # format), `trnsim lidar` (PCD and PLY clouds), `trnsim terrain generate`
-# (a GeoTIFF DEM), plus the shipped YAML files. GMAT .cof and SHADR .tab have
+# (a GeoTIFF DEM), `trnsim trn map` (map.json, ortho.png), `trnsim render`
+# (a camera frame's sidecar and image), plus the shipped YAML files. GMAT .cof and SHADR .tab have
 # no writer in trnsim: their seeds are the unit tests' fixtures, and the PDS3
 # seed is a label written here around a few posts.
 #   bash fuzz/make_corpus.sh [path/to/trnsim]   (default build/release/apps/trnsim)
@@ -13,7 +14,8 @@ cli=${1:-build/release/apps/trnsim}
 c=fuzz/corpus
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-mkdir -p $c/config $c/gravity_cof $c/gravity_tab $c/pcd $c/ply $c/points_csv $c/trajectory_csv $c/dem
+mkdir -p $c/config $c/gravity_cof $c/gravity_tab $c/pcd $c/ply $c/points_csv $c/trajectory_csv $c/dem \
+  $c/trn_map $c/trn_frame $c/hda_frame $c/image
 
 # YAML: the shipped scenario, vehicle, sensor and terrain files and a resolved config.
 for f in data/scenarios/nominal_lsam.yaml data/scenarios/mc_lsam.yaml data/scenarios/divert_lsam.yaml \
@@ -46,6 +48,27 @@ sed 's/^resolution: .*/resolution: [3, 2]/; s/^subrays: .*/subrays: 1/' data/sen
   --sensor "$tmp/lidar.yaml" --out "$tmp/frame" >/dev/null
 for f in cloud_S.pcd cloud_M.pcd; do cp "$tmp/frame/$f" $c/pcd/$f; done
 for f in cloud_S.ply cloud_M.ply; do cp "$tmp/frame/$f" $c/ply/$f; done
+cp "$tmp/frame/frame.json" $c/hda_frame/lidar_frame.json
+
+# TRN: a 16 x 16 map at 12 m about (0, 0) deg (the grid fuzz_trn_map's rasters
+# share), and a 32 x 24 camera frame of the same terrain.
+sed 's/^size_m: .*/size_m: [320.0, 320.0]/' "$tmp/dem.yaml" >"$tmp/dem2.yaml"
+"$cli" --log-level warn terrain generate "$tmp/dem2.yaml" --out "$tmp/dem2.tif"
+"$cli" --log-level warn trn map --terrain "$tmp/dem2.tif" --center 0,0 --size-m 192,192 \
+  --gsd-m 12 --out "$tmp/map" >/dev/null
+cp "$tmp/map/map.json" $c/trn_map/map.json
+cp "$tmp/map/ortho.png" $c/image/ortho.png
+sed 's/^width: .*/width: 32/; s/^height: .*/height: 24/; s/^bits: .*/bits: 8/' \
+  data/sensors/nav_camera.yaml >"$tmp/cam.yaml"
+"$cli" --log-level warn render --dem "$tmp/dem2.tif" --pose "0 0 60 0 0 0" --camera "$tmp/cam.yaml" \
+  --renderer raycast --out "$tmp/render" >/dev/null
+cp "$tmp/render/frame.json" $c/trn_frame/frame.json
+cp "$tmp/render/image.png" $c/image/frame.png
+sed 's/^bits: .*/bits: 16/' "$tmp/cam.yaml" >"$tmp/cam16.yaml"
+"$cli" --log-level warn render --dem "$tmp/dem2.tif" --pose "0 0 60 0 0 0" \
+  --camera "$tmp/cam16.yaml" --renderer raycast --out "$tmp/render16" >/dev/null
+cp "$tmp/render16/image.tif" $c/image/frame16.tif
+{ printf 'P5\n16 16\n255\n'; head -c 256 /dev/zero | tr '\0' '\200'; } >$c/image/gray.pgm
 
 # A PDS3 product with an attached label: 4 x 3 signed 16-bit posts, LOLA-style keywords.
 {

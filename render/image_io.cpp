@@ -144,4 +144,13 @@ Image<float> ReadFloatImage(const std::filesystem::path& path) {
   return ReadBand<float>(path, GDT_Float32);
 }
 
+std::pair<int, int> ProbeImageSize(const std::filesystem::path& path) {
+  GDALAllRegister();
+  CPLPushErrorHandler(CPLQuietErrorHandler);
+  DatasetPtr ds(GDALDataset::FromHandle(GDALOpen(path.c_str(), GA_ReadOnly)));
+  CPLPopErrorHandler();
+  if (!ds) return {0, 0};
+  return {ds->GetRasterXSize(), ds->GetRasterYSize()};
+}
+
 }  // namespace trnsim

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <utility>
 #include <vector>
 
 namespace trnsim {
@@ -29,5 +30,9 @@ void WriteFloatTiff(const std::filesystem::path& path, const Image<float>& image
 /// Reads band 1 of any GDAL-readable image (for tests and tools).
 Image<uint16_t> ReadGrayImage(const std::filesystem::path& path);
 Image<float> ReadFloatImage(const std::filesystem::path& path);
+
+/// Width and height of an image GDAL can open, from its header alone (no
+/// pixel is decoded); {0, 0} when GDAL cannot open it.
+std::pair<int, int> ProbeImageSize(const std::filesystem::path& path);
 
 }  // namespace trnsim

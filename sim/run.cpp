@@ -256,6 +256,18 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
     throw ConfigError(sc.source, 0, "site", "the site lies outside the terrain's coverage");
   }
   const LandingFrame L(sc.site_lat_rad, sc.site_lon_rad);
+  if (sc.divert) {
+    // A divert site off the terrain is a site no sensor or map can reach.
+    const Eigen::Vector2d& en = sc.divert->site_en_L;
+    const Geodetic g = L.GeodeticOfL(Eigen::Vector3d(en.x(), en.y(), 0.0));
+    if (!terrain->Covers(g.lat_rad, g.lon_rad) ||
+        !std::isfinite(terrain->CalcHeight(g.lat_rad, g.lon_rad))) {
+      throw ConfigError(sc.source, 0, "divert.site_en_m",
+                        fmt::format("the divert site ({:.0f} E, {:.0f} N) m, at ({:.6f}, {:.6f}) "
+                                    "deg, lies outside the terrain's coverage",
+                                    en.x(), en.y(), g.lat_rad * kRadToDeg, g.lon_rad * kRadToDeg));
+    }
+  }
   const double site_h = terrain->CalcHeight(sc.site_lat_rad, sc.site_lon_rad);
   spdlog::info("site terrain height {:.2f} m", site_h);
   const RngStreams streams(sc.seed, sc.run_index);

@@ -235,6 +235,11 @@ MapDatabase ReadMapDatabase(const std::filesystem::path& dir) {
   } catch (const nlohmann::json::exception& e) {
     throw DataError(json_path, std::string("missing or malformed key: ") + e.what());
   }
+  try {
+    c.Validate();
+  } catch (const ConfigError& e) {
+    throw DataError(json_path, fmt::format("{}: {}", e.key(), e.message()));
+  }
   DemConfig dc;
   dc.reference_auto = false;
   dc.reference = ReferenceSurface::None();
@@ -244,6 +249,43 @@ MapDatabase ReadMapDatabase(const std::filesystem::path& dir) {
   GeoRaster dem = ReadDem(dc).raster;
   if (ortho.rows() != dem.rows() || ortho.cols() != dem.cols()) {
     throw DataError(dir, "ortho.tif and dem.tif differ in size");
+  }
+  // Both rasters on the grid map.json describes (to a hundredth of a post),
+  // with the map centre on it.
+  GeoGrid want;
+  try {
+    const nlohmann::json& g = j.at("grid");
+    want.rows = g.at("rows").get<int>();
+    want.cols = g.at("cols").get<int>();
+    want.lat0_rad = g.at("lat0_deg").get<double>() * kDegToRad;
+    want.lon0_rad = g.at("lon0_deg").get<double>() * kDegToRad;
+    want.dlat_rad = g.at("dlat_deg").get<double>() * kDegToRad;
+    want.dlon_rad = g.at("dlon_deg").get<double>() * kDegToRad;
+  } catch (const nlohmann::json::exception& e) {
+    throw DataError(json_path, std::string("missing or malformed key: ") + e.what());
+  }
+  for (const auto& [name, r] :
+       {std::pair<const char*, const GeoRaster*>{"ortho.tif", &ortho}, {"dem.tif", &dem}}) {
+    const GeoGrid& g = r->grid();
+    const double tol = 0.01 * std::abs(g.dlat_rad);
+    if (g.rows != want.rows || g.cols != want.cols ||
+        !(std::abs(g.lat0_rad - want.lat0_rad) <= tol) ||
+        !(std::abs(std::remainder(g.lon0_rad - want.lon0_rad, 2 * kPi)) <= tol) ||
+        !(std::abs(g.dlat_rad - want.dlat_rad) <= 1e-3 * std::abs(g.dlat_rad)) ||
+        !(std::abs(g.dlon_rad - want.dlon_rad) <= 1e-3 * g.dlon_rad)) {
+      throw DataError(dir / name, fmt::format("its grid ({} x {} posts) is not the one map.json "
+                                              "gives ({} x {} posts)",
+                                              g.cols, g.rows, want.cols, want.rows));
+    }
+  }
+  const Eigen::Vector2d centre_px(
+      std::remainder(c.center_lon_rad - want.lon0_rad, 2 * kPi) / want.dlon_rad,
+      (c.center_lat_rad - want.lat0_rad) / want.dlat_rad);
+  if (!(centre_px.x() >= -0.5 && centre_px.x() <= want.cols - 0.5 && centre_px.y() >= -0.5 &&
+        centre_px.y() <= want.rows - 0.5)) {
+    throw DataError(json_path,
+                    "the map centre (frame.center_lat_deg, center_lon_deg) lies off "
+                    "its grid");
   }
   return MapDatabase(c, std::move(ortho), std::move(dem), j.value("source", std::string()));
 }

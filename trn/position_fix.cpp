@@ -83,8 +83,25 @@ FrameSidecar ReadFrameSidecar(const std::filesystem::path& path) {
   } catch (const nlohmann::json::exception& e) {
     throw DataError(path, std::string("missing or malformed key: ") + e.what());
   }
-  if (!(f.camera.fx > 0 && f.camera.fy > 0 && f.camera.width > 0 && f.camera.height > 0)) {
-    throw DataError(path, "bad intrinsics");
+  const PinholeCamera& k = f.camera;
+  if (!(k.fx > 0 && k.fy > 0 && std::isfinite(k.fx) && std::isfinite(k.fy) && k.width > 0 &&
+        k.height > 0)) {
+    throw DataError(path, fmt::format("bad intrinsics: width {}, height {}, fx {}, fy {} (each "
+                                      "must be > 0)",
+                                      k.width, k.height, k.fx, k.fy));
+  }
+  if (k.width > 65536 || k.height > 65536) {
+    throw DataError(path, fmt::format("bad intrinsics: {} x {} pixels (at most 65536 a side)",
+                                      k.width, k.height));
+  }
+  for (const double v : {k.cx, k.cy, k.k1, k.k2, k.k3, k.p1, k.p2, f.t_s}) {
+    if (!std::isfinite(v)) throw DataError(path, "a non-finite principal point, distortion or t_s");
+  }
+  if (const std::string why = DescribePoseProblem(f.X_MC); !why.empty()) {
+    throw DataError(path, "X_MC " + why);
+  }
+  if (!(std::abs(f.site_lat_rad) <= 0.5 * kPi) || !std::isfinite(f.site_lon_rad)) {
+    throw DataError(path, "landing_frame: latitude beyond +-90 deg or a non-finite longitude");
   }
   return f;
 }

@@ -20,6 +20,8 @@
 #include <optional>
 
 #include "core/errors.h"
+#include "core/memory.h"
+#include "render/image_io.h"
 
 namespace trnsim::trn {
 
@@ -356,6 +358,13 @@ std::string RegistrationResult::ToJson() const {
 
 GrayImage LoadGrayImage(const std::filesystem::path& path) {
   if (!std::filesystem::exists(path)) throw DataError(path, "no such image");
+  // OpenCV decodes headers of up to 2^30 pixels before anything can be
+  // checked; GDAL reads the size from the header alone (PNG, TIFF, PNM, ...).
+  if (const auto [w, h] = ProbeImageSize(path); w > 0 && h > 0) {
+    const std::string too_big = CheckMemoryBudget(
+        12.0 * w * h, fmt::format("{} x {} pixels, decoded and as float32", w, h));
+    if (!too_big.empty()) throw DataError(path, "the image " + too_big);
+  }
   cv::Mat m = cv::imread(path.string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
   if (m.empty()) throw DataError(path, "not a readable image (PNG, TIFF, PGM)");
   if (m.channels() == 3) cv::cvtColor(m, m, cv::COLOR_BGR2GRAY);

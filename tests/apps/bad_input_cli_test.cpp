@@ -17,6 +17,8 @@
 
 #include "core/errors.h"
 #include "core/output.h"
+#include "env/dem.h"
+#include "env/geo_raster.h"
 #include "render/image_io.h"
 #include "sensors/point_cloud_io.h"
 #include "tests/test_util.h"
@@ -218,6 +220,22 @@ std::vector<Case> Cases() {
        File("d.vrt", Vrt(1000000, 1000000, kMoonGeog, "0, 0.00036, 0, 90, 0, -0.00018")),
        query + "d.vrt --lat 0 --lon 1",
        {}},
+      {"dem-beyond-pole",
+       "DEM whose rows run past the north pole",
+       File("d.vrt", Vrt(4, 4, kMoonGeog, "0, 1, 0, 92, 0, -1")),
+       query + "d.vrt --lat 89 --lon 1",
+       {}},
+      {"dem-truncated",
+       "DEM GeoTIFF cut short, as a broken download is",
+       [](const fs::path& dir) {
+         GeoRaster r(MakeLocalGrid(0.0, 0.0, 3200.0, 3200.0, 100.0));
+         r.Update();
+         WriteDem(r, dir / "d.tif");
+         const std::string b = ReadTextFile(dir / "d.tif");
+         WriteFileAtomically(dir / "d.tif", b.substr(0, b.size() - 1000));
+       },
+       query + "d.tif --lat 0 --lon 0",
+       {}},
       {"dem-off-point", "query outside the DEM", SmallDem, query + "small.vrt --lat 0 --lon 0", {}},
       // --- scenarios and trnsim run ---
       {"scenario-missing", "scenario file that does not exist", {}, run, {}},
@@ -309,6 +327,18 @@ std::vector<Case> Cases() {
        },
        run,
        {}},
+      {"unreachable-site",
+       "divert to a site 200 km away, off the terrain DEM",
+       [](const fs::path& dir) {
+         SmallDem(dir);
+         Scenario({{"base: ellipsoid", "base: {dem: " + (dir / "small.vrt").string() + "}"},
+                   {"lat_deg: 0.0", "lat_deg: 0.5"},
+                   {"lon_deg: 23.5", "lon_deg: 100.5"},
+                   {"output: {", "divert: {at_height_m: 500, site_en_m: [0, 200000]}\noutput: {"}})(
+             dir);
+       },
+       run,
+       {}},
       {"huge-terrain-layer",
        "procedural layer of 200 km at 1 cm",
        Scenario(
@@ -361,6 +391,16 @@ std::vector<Case> Cases() {
        },
        "{trnsim} hda --frames . --vehicle lsam --out o",
        {}},
+      {"hda-frame-not-rotation",
+       "HDA frame.json whose sensor attitude is not a rotation (scaled by 2)",
+       [](const fs::path& dir) {
+         File("frame.json",
+              "{\"X_MS\": {\"R\": [[2, 0, 0], [0, 2, 0], [0, 0, 2]], \"p_m\": [1737400, 0, "
+              "0]}}\n")(dir);
+         WritePcd(dir / "cloud_M.pcd", {Eigen::Vector3d(1, 2, 3)}, {}, false);
+       },
+       "{trnsim} hda --frames . --vehicle lsam --out o",
+       {}},
       {"hda-corrupt-pcd",
        "HDA frame whose PCD declares SIZE 2 for a float",
        [](const fs::path& dir) {
@@ -384,6 +424,33 @@ std::vector<Case> Cases() {
        "TRN map that is not an image",
        File("m.png", "garbage\n"),
        "{trnsim} trn register --map m.png --image m.png",
+       {}},
+      {"trn-image-huge",
+       "TRN image whose header declares 100000 x 100000 pixels",
+       File("i.pgm", "P5\n100000 100000\n255\n" + std::string(64, '\0')),
+       "{trnsim} trn register --map i.pgm --image i.pgm",
+       {}},
+      {"trn-map-bad-gsd",
+       "TRN map folder whose map.json has a negative pixel size",
+       File("map.json",
+            "{\"frame\": {\"center_lat_deg\": 0, \"center_lon_deg\": 0}, \"size_m\": [1200, "
+            "1200], \"gsd_m\": -12, \"sun\": {\"azimuth_deg\": 90, \"elevation_deg\": 20, "
+            "\"shadows\": true}, \"photometry\": {\"model\": \"lunar_lambert\", \"albedo\": "
+            "0.12, \"ambient\": 0}}\n"),
+       "{trnsim} trn fix --map . --image map.json --frame map.json",
+       {}},
+      {"trn-frame-not-rotation",
+       "TRN frame sidecar whose camera attitude is a reflection",
+       [](const fs::path& dir) {
+         SmallDem(dir);
+         File("f.json",
+              "{\"X_MC\": {\"R\": [[1, 0, 0], [0, 1, 0], [0, 0, -1]], \"p_m\": [0, 0, 1738000]}, "
+              "\"intrinsics\": {\"width\": 64, \"height\": 64, \"fx\": 64, \"fy\": 64, "
+              "\"cx\": 32, \"cy\": 32}, \"landing_frame\": {\"lat_deg\": 0.5, "
+              "\"lon_deg\": 100.5}}\n")(dir);
+       },
+       "{trnsim} trn map --terrain small.vrt --center 0.5,100.5 --size-m 2000,2000 --gsd-m 100 "
+       "--out m > /dev/null && {trnsim} trn fix --map m --image f.json --frame f.json",
        {}},
       // --- readers no command uses yet (library: the DataError's text) ---
       {"pcd-truncated", "PCD whose data is cut short",

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "core/sim_time.h"
 #include "tests/test_util.h"
 
@@ -25,6 +27,20 @@ TEST(Frames, RollPitchYawComposes) {
 TEST(Frames, SkewIsCrossProduct) {
   const Eigen::Vector3d a(1, 2, 3), b(-4, 5, 0.5);
   EXPECT_TRUE(testing::CompareMatrices(Skew(a) * b, a.cross(b), kTol));
+}
+
+TEST(Frames, PoseProblemsAreNamed) {
+  const Pose good = MakePose(RotationFromRollPitchYaw(0.1, -0.2, 0.3), {1, 2, 3});
+  EXPECT_EQ(DescribePoseProblem(good), "");
+  Pose scaled = good;
+  scaled.linear() *= 2.0;
+  EXPECT_NE(DescribePoseProblem(scaled).find("not orthonormal"), std::string::npos);
+  Pose mirrored = good;
+  mirrored.linear().col(2) *= -1.0;
+  EXPECT_NE(DescribePoseProblem(mirrored).find("reflection"), std::string::npos);
+  Pose nan = good;
+  nan.translation().x() = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_NE(DescribePoseProblem(nan).find("non-finite"), std::string::npos);
 }
 
 TEST(SimTime, RatesAreExactInMicroseconds) {

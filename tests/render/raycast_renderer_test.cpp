@@ -69,24 +69,26 @@ ProceduralTerrainConfig RoughSite() {
 struct RoughScene {
   std::unique_ptr<RasterTerrain> terrain = MakeProceduralTerrainSource(RoughSite());
   EmbreeScene scene{*terrain, PlanSceneLayers(*terrain, Site(), {})};
-  std::unique_ptr<GlRenderer> gl;
-  RoughScene() {
-    // Mesh posts at half the raster's: the mesh follows the raster's bilinear
-    // surface, and its vertex normals (central differences over one raster
-    // post) are the field the Embree scene interpolates.
-    TerrainMeshConfig mc;
-    mc.half_width_m = 280.0;
-    mc.finest_spacing_m = 0.5;
-    mc.tile_quads = 64;
-    GlRendererConfig gc;
-    gc.lod_pixels = 0.7;
-    gl = MakeGlRenderer(TerrainMesh::Build(*terrain, Site(), mc), nullptr, gc);
-  }
 };
 
 RoughScene& Rough() {
   static RoughScene* s = new RoughScene();  // shared by the tests of this file
   return *s;
+}
+
+// The EGL renderer of the same site, for the one test that compares with it
+// (its 0.5 m mesh is most of this file's set-up time).
+std::unique_ptr<GlRenderer> MakeRoughGl() {
+  // Mesh posts at half the raster's: the mesh follows the raster's bilinear
+  // surface, and its vertex normals (central differences over one raster
+  // post) are the field the Embree scene interpolates.
+  TerrainMeshConfig mc;
+  mc.half_width_m = 280.0;
+  mc.finest_spacing_m = 0.5;
+  mc.tile_quads = 64;
+  GlRendererConfig gc;
+  gc.lod_pixels = 0.7;
+  return MakeGlRenderer(TerrainMesh::Build(*Rough().terrain, Site(), mc), nullptr, gc);
 }
 
 RayCastRenderer MakeRayCast(int threads, int samples_per_pixel = 1, int tile_px = 32) {
@@ -102,11 +104,11 @@ bool Lit(const RenderedImage& img, size_t i) {
 }
 
 TEST(RayCastRenderer, MatchesTheEglRendererOnARoughSiteAtLowSun) {
-  RoughScene& s = Rough();
+  const std::unique_ptr<GlRenderer> gl_renderer = MakeRoughGl();
   const RenderView view = MakeView({-20.0, 10.0, 120.0}, 12.0, 128, 112, 45.0);
   RenderLighting light;
   light.to_sun_M = SunInM(250.0, 12.0);
-  const RenderedImage gl = s.gl->Render(view, light);
+  const RenderedImage gl = gl_renderer->Render(view, light);
   const RenderedImage rc = MakeRayCast(2).Render(view, light);
   ASSERT_EQ(rc.depth_m.size(), gl.depth_m.size());
 
@@ -263,8 +265,9 @@ TEST(RayCastRenderer, BadConfigIsAConfigErrorNamingTheKey) {
   EXPECT_THROW(c.Validate(), ConfigError);
   c.threads = 1;
   EXPECT_NO_THROW(c.Validate());
-  EXPECT_THROW(RayCastRenderer(Rough().scene, Site(), nullptr, RayCastRendererConfig{0, 2}),
-               ConfigError);
+  const testing::LocalFunctionTerrain hills(Site(), testing::SmoothHills, 100.0, 2.0, "hills");
+  const EmbreeScene scene(hills, PlanSceneLayers(hills, Site(), {}));
+  EXPECT_THROW(RayCastRenderer(scene, Site(), nullptr, RayCastRendererConfig{0, 2}), ConfigError);
 }
 
 }  // namespace

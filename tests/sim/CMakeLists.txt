@@ -42,3 +42,5 @@ trnsim_add_test(sim_trn_model SOURCES trn_model_test.cpp LIBS trnsim::sim LABELS
 # --- hazard detection and avoidance in the loop (a whole descent) ---
 trnsim_add_test(sim_hda_loop SOURCES hda_loop_test.cpp LIBS trnsim::env nlohmann_json::nlohmann_json
   LABELS e2e)
+# --- the in-loop hazard map on a navigation estimate with a known error ---
+trnsim_add_test(sim_hda_model SOURCES hda_model_test.cpp LIBS trnsim::sim)

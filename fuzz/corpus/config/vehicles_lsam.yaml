@@ -13,3 +13,7 @@ rcs:                    # 4 clusters of 4; listed, unused by the 3DOF simulation
   count: 16
   thrust_n: 445
   isp_s: 317
+hda:                    # hazard tolerances of the landing gear (hda/hda.h)
+  footprint_diameter_m: 12
+  max_slope_deg: 10
+  max_roughness_m: 0.30

@@ -1,0 +1,27 @@
+// A camera frame's JSON sidecar -> ReadFrameSidecar (`trnsim trn fix
+// --frame`); a sidecar that loads gives a ray through its centre pixel.
+#include <cmath>
+
+#include "fuzz/fuzz_util.h"
+#include "fuzz/fuzz_util_files.h"
+#include "trn/position_fix.h"
+
+extern "C" int LLVMFuzzerInitialize(int*, char***) {
+  trnsim::fuzz::QuietLogs();
+  return 0;
+}
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  using namespace trnsim;
+  const auto path = fuzz::TempPath("frame.json");
+  fuzz::WriteBytes(path, data, size);
+  fuzz::ExpectOnlyTypedErrors([&] {
+    const trn::FrameSidecar f = trn::ReadFrameSidecar(path);
+    const Eigen::Vector3d ray =
+        f.camera.CalcRay_C(Eigen::Vector2d(0.5 * f.camera.width, 0.5 * f.camera.height));
+    (void)ray;
+  });
+  std::error_code ec;
+  std::filesystem::remove(path, ec);
+  return 0;
+}
