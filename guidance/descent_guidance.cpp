@@ -8,6 +8,10 @@
 
 namespace trnsim {
 
+std::string TouchdownDetectionToString(TouchdownDetection d) {
+  return d == TouchdownDetection::kContact ? "contact" : "estimate";
+}
+
 DescentGuidanceConfig LoadDescentGuidanceConfig(const ConfigNode& node) {
   DescentGuidanceConfig c;
   node.Read("rate_hz", &c.rate_hz);
@@ -32,6 +36,17 @@ DescentGuidanceConfig LoadDescentGuidanceConfig(const ConfigNode& node) {
     v.Read("start_height_m", &d.start_height_m);
     v.Read("deceleration_mps2", &d.deceleration_mps2);
     v.Read("touchdown_speed_mps", &d.touchdown_speed_mps);
+    if (v.Has("touchdown_detection")) {
+      std::string mode;
+      v.Read("touchdown_detection", &mode);
+      if (mode == "contact") {
+        d.touchdown_detection = TouchdownDetection::kContact;
+      } else if (mode == "estimate") {
+        d.touchdown_detection = TouchdownDetection::kEstimate;
+      } else {
+        v.Fail("touchdown_detection", "expected contact or estimate, got '" + mode + "'");
+      }
+    }
     v.Read("cutoff_height_m", &d.cutoff_height_m);
     v.Read("velocity_gain_per_s", &d.velocity_gain_per_s);
     v.Read("horizontal_bandwidth_radps", &d.horizontal_bandwidth_radps);
@@ -148,14 +163,18 @@ GuidanceCommand DescentGuidance::CalcCommand(const NavEstimate& nav) {
       const VerticalDescentDesign& d = config_.vertical_descent;
       const Eigen::Vector3d r = L_.ToL(nav.p_MB_M);
       const Eigen::Vector3d v = L_.R_ML().transpose() * nav.v_MB_M;
-      const double h = std::max(CalcHeightAboveSite(nav.p_MB_M), 0.0);
+      // Below an estimated height of zero (a navigation or map error) the
+      // descent holds the touchdown speed: no deceleration feed-forward.
+      const double h_est = CalcHeightAboveSite(nav.p_MB_M);
+      const double h = std::max(h_est, 0.0);
+      const double decel = h_est > 0.0 ? d.deceleration_mps2 : 0.0;
       const double v_ref =
           -std::sqrt(d.touchdown_speed_mps * d.touchdown_speed_mps + 2.0 * d.deceleration_mps2 * h);
       const double w = d.horizontal_bandwidth_radps;
       Eigen::Vector3d a;
       a.x() = -w * w * (r.x() - site_en_L_.x()) - 2.0 * d.horizontal_damping * w * v.x();
       a.y() = -w * w * (r.y() - site_en_L_.y()) - 2.0 * d.horizontal_damping * w * v.y();
-      a.z() = d.deceleration_mps2 + d.velocity_gain_per_s * (v_ref - v.z());
+      a.z() = decel + d.velocity_gain_per_s * (v_ref - v.z());
       return ThrustFor(a, nav, nan);
     }
     case FlightPhase::kOrbit:

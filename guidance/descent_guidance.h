@@ -56,14 +56,28 @@ struct ApproachDesign {
   double azimuth_rad = kPi / 2;  ///< direction of flight over the site, from North (90 deg = East)
 };
 
+/// How the flight software knows it has landed (`touchdown_detection`).
+enum class TouchdownDetection {
+  /// The landing legs' contact switches: the engine is cut at contact (the
+  /// truth touchdown); below an estimated height of zero the vertical descent
+  /// holds the touchdown speed until then, whatever the navigation error.
+  kContact,
+  /// The estimate: the engine is cut when the estimated height above the site
+  /// falls through cutoff_height_m, unless contact came first (a vehicle
+  /// without touchdown sensors; a navigation error below the cut-off height
+  /// ends in a drop).
+  kEstimate,
+};
+std::string TouchdownDetectionToString(TouchdownDetection d);
+
 struct VerticalDescentDesign {
   double start_height_m = 97.0;
   double deceleration_mps2 = 0.1;
   double touchdown_speed_mps = 0.8;
-  /// Touchdown detection: the engine is cut when the estimated height above
-  /// the site falls through this value, unless the truth touchdown (contact)
-  /// came first. Below zero, so that navigation and map errors of less than
-  /// this much end in contact at the design speed rather than a drop.
+  TouchdownDetection touchdown_detection = TouchdownDetection::kContact;
+  /// With touchdown_detection kEstimate: the estimated height above the site
+  /// at which the engine is cut. Below zero, so that navigation and map
+  /// errors of less than this much end in contact at the design speed.
   double cutoff_height_m = -1.0;
   double velocity_gain_per_s = 0.5;
   double horizontal_bandwidth_radps = 0.4;

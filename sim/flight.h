@@ -23,8 +23,9 @@
 // Onboard decisions (taken on the navigation estimate, with the onboard map's
 // site height): pdi (estimated altitude descending through pdi_altitude_m),
 // approach (estimated height above the site through the gate height),
-// vertical_descent (through the vertical-descent start height) and the engine
-// cut-off at touchdown detection (through cutoff_height_m). With a continuous
+// vertical_descent (through the vertical-descent start height) and, with
+// touchdown_detection: estimate, the engine cut-off at touchdown detection
+// (through cutoff_height_m; by default contact cuts it). With a continuous
 // navigation source (perfect navigation) they are located by root finding on
 // the estimate; otherwise they are checked at each flight-software step.
 // Scheduling: the flight-software step runs at guidance.rate_hz in the powered

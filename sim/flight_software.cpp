@@ -53,7 +53,8 @@ GuidanceCommand FlightSoftware::Step(double t_s) {
   }
   const double end = CalcPhaseEndFunction(estimate_);
   if (phase_ == FlightPhase::kVerticalDescent) {
-    if (!engine_cut_ && end <= 0.0) {
+    if (guidance_.config().vertical_descent.touchdown_detection == TouchdownDetection::kEstimate &&
+        !engine_cut_ && end <= 0.0) {
       engine_cut_ = true;
       engine_cutoff_time_s_ = t_s;
       spdlog::info(

@@ -537,6 +537,11 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
       h["time_s"] = Num(hda->map_time_s());
       h["false_negative_rate"] = Num(score.false_negative_rate);
       h["false_positive_rate"] = Num(score.false_positive_rate);
+      h["cells"] = {{"true_positive", score.true_positive},
+                    {"false_negative", score.false_negative},
+                    {"false_positive", score.false_positive},
+                    {"true_negative", score.true_negative},
+                    {"no_data", score.no_data}};
       if (r.ok()) {
         h["selected_site_L_m"] = {Num(r.site_en_m.x()), Num(r.site_en_m.y())};
         h["divert_m"] = Num(r.site_en_m.norm());

@@ -486,12 +486,12 @@ std::string FormatResolvedScenario(const ScenarioConfig& s) {
   const auto& vd = g.vertical_descent;
   out += fmt::format(
       "  vertical_descent: {{start_height_m: {}, deceleration_mps2: {}, touchdown_speed_mps: {}, "
-      "cutoff_height_m: {}, velocity_gain_per_s: {}, horizontal_bandwidth_radps: {}, "
-      "horizontal_damping: {}}}\n",
+      "touchdown_detection: {}, cutoff_height_m: {}, velocity_gain_per_s: {}, "
+      "horizontal_bandwidth_radps: {}, horizontal_damping: {}}}\n",
       FormatDouble(vd.start_height_m), FormatDouble(vd.deceleration_mps2),
-      FormatDouble(vd.touchdown_speed_mps), FormatDouble(vd.cutoff_height_m),
-      FormatDouble(vd.velocity_gain_per_s), FormatDouble(vd.horizontal_bandwidth_radps),
-      FormatDouble(vd.horizontal_damping));
+      FormatDouble(vd.touchdown_speed_mps), TouchdownDetectionToString(vd.touchdown_detection),
+      FormatDouble(vd.cutoff_height_m), FormatDouble(vd.velocity_gain_per_s),
+      FormatDouble(vd.horizontal_bandwidth_radps), FormatDouble(vd.horizontal_damping));
   out += fmt::format(
       "targeting:\n  periapsis_altitude_m: {}\n  solve_delta_v: {}\n  ignition_throttle: {}\n"
       "  peak_throttle: {}\n  max_braking_throttle: {}\n  max_iterations: {}\n"

@@ -17,17 +17,34 @@ trnsim_target_options(trnsim_test_util)
 # Every test carries a CTest label: `unit` (the default: fast, run under the
 # sanitizers in CI, `ctest -L unit`) or `e2e` (whole descents or CLI runs of
 # tens of seconds each; `ctest -L e2e`). Label an executable e2e when its tests
-# fly scenarios.
+# fly scenarios. With TRNSIM_BUILD_E2E_TESTS=OFF (the debug preset) the e2e
+# executables are not built.
 function(trnsim_add_test name)
   cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
   if(NOT T_LABELS)
     set(T_LABELS unit)
   endif()
+  if(T_LABELS STREQUAL "e2e" AND NOT TRNSIM_BUILD_E2E_TESTS)
+    # Declared (later target_* calls still apply) but not built or registered:
+    # the sanitizer preset runs the unit label only.
+    add_executable(test_${name} EXCLUDE_FROM_ALL ${T_SOURCES})
+    target_link_libraries(test_${name} PRIVATE trnsim_test_util ${T_LIBS})
+    return()
+  endif()
   add_executable(test_${name} ${T_SOURCES})
   target_link_libraries(test_${name} PRIVATE trnsim_test_util ${T_LIBS})
   trnsim_target_options(test_${name})
   add_dependencies(test_${name} trnsim)
-  gtest_discover_tests(test_${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS "${T_LABELS}")
+  if(TRNSIM_SANITIZE)
+    # One CTest test per executable: a suite's shared fixture (a flight plan,
+    # map databases, a scene) is built once per executable instead of once
+    # per test process, which the sanitizers make slow. The release tree
+    # runs every test in a process of its own.
+    add_test(NAME ${name} COMMAND test_${name})
+    set_tests_properties(${name} PROPERTIES TIMEOUT 1800 LABELS "${T_LABELS}")
+  else()
+    gtest_discover_tests(test_${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS "${T_LABELS}")
+  endif()
 endfunction()
 
 add_subdirectory(core)

@@ -399,6 +399,13 @@ void AggregateCampaign(const std::filesystem::path& dir) {
   std::vector<Eigen::Vector2d> points;
   std::vector<double> errors, vspeed, hspeed, used_landed, remaining_landed, nees;
   std::vector<std::vector<double>> drawn(keys.size());
+  // Hazard detection (runs whose summary has an `hda` block).
+  struct HdaTally {
+    int runs = 0, ok = 0, truly_safe = 0, ok_truly_safe = 0, fnr_above_1pct = 0;
+    int64_t tp = 0, fn = 0, fp = 0, tn = 0;
+    std::vector<double> fnr, fpr;
+    std::vector<int> unsafe_runs;
+  } hda;
   for (int i = 0; i < runs; ++i) {
     const std::filesystem::path rd = dir / "runs" / CampaignRunName(i);
     const nlohmann::json s = ReadJson(rd / "summary.json");
@@ -426,6 +433,29 @@ void AggregateCampaign(const std::filesystem::path& dir) {
     if (std::filesystem::exists(rd / "nav" / "estimate.csv")) {
       nees_mean = CalcMeanNees(rd / "nav" / "estimate.csv");
       if (std::isfinite(nees_mean)) nees.push_back(nees_mean);
+    }
+    if (s.contains("hda") && s["hda"].is_object()) {
+      const nlohmann::json& h = s["hda"];
+      ++hda.runs;
+      const bool ok = h.value("status", "") == "ok";
+      const bool safe = h.value("site_truly_safe", false);
+      hda.ok += ok ? 1 : 0;
+      hda.truly_safe += safe ? 1 : 0;
+      hda.ok_truly_safe += ok && safe ? 1 : 0;
+      if (ok && !safe) hda.unsafe_runs.push_back(i);
+      if (h.contains("false_negative_rate")) {
+        const double fnr = JsonNum(h["false_negative_rate"]);
+        hda.fnr.push_back(fnr);
+        hda.fnr_above_1pct += fnr > 0.01 ? 1 : 0;
+        hda.fpr.push_back(JsonNum(h.value("false_positive_rate", nlohmann::json())));
+      }
+      if (h.contains("cells")) {
+        const nlohmann::json& c = h["cells"];
+        hda.tp += c.value("true_positive", int64_t{0});
+        hda.fn += c.value("false_negative", int64_t{0});
+        hda.fp += c.value("false_positive", int64_t{0});
+        hda.tn += c.value("true_negative", int64_t{0});
+      }
     }
     std::string row = fmt::format("{},{},{}", i, seed, outcome);
     for (double x : {e, n, err, vz, vh, used, nees_mean}) row += "," + Cell(x);
@@ -506,6 +536,28 @@ void AggregateCampaign(const std::filesystem::path& dir) {
                  {"note",
                   "per-run mean NEES over the 6 position and velocity states (diagonal "
                   "covariance from the recorded 3-sigma); runs * mean ~ chi-square(runs * 6)"}};
+  }
+  if (hda.runs > 0) {
+    auto ratio = [](double a, double b) { return b > 0 ? Num(a / b) : nlohmann::json(nullptr); };
+    j["hda"] = {
+        {"runs", hda.runs},
+        {"ok", hda.ok},
+        {"failed", hda.runs - hda.ok},
+        {"site_truly_safe", hda.truly_safe},
+        {"site_truly_safe_fraction", ratio(hda.truly_safe, hda.runs)},
+        {"ok_site_truly_safe_fraction", ratio(hda.ok_truly_safe, hda.ok)},
+        {"ok_runs_with_an_unsafe_site", hda.unsafe_runs},
+        {"false_negative_rate",
+         {{"pooled", ratio(static_cast<double>(hda.fn), static_cast<double>(hda.fn + hda.tp))},
+          {"per_run", StatsJson(CalcSampleStats(hda.fnr))},
+          {"runs_above_1pct", hda.fnr_above_1pct}}},
+        {"false_positive_rate",
+         {{"pooled", ratio(static_cast<double>(hda.fp), static_cast<double>(hda.fp + hda.tn))},
+          {"per_run", StatsJson(CalcSampleStats(hda.fpr))}}},
+        {"note",
+         "runs with an hda block; a failed map keeps the target and counts as not truly safe; "
+         "pooled rates over every scored cell of every run (false negatives / true hazards, "
+         "false positives / truly safe cells)"}};
   }
   nlohmann::json dj = nlohmann::json::object();
   for (size_t k = 0; k < keys.size(); ++k) dj[keys[k]] = StatsJson(CalcSampleStats(drawn[k]));

@@ -23,7 +23,8 @@ trnsim_add_test(sim_replay SOURCES replay_test.cpp LIBS trnsim::sim nlohmann_jso
   LABELS e2e)
 target_compile_definitions(test_sim_replay PRIVATE TRNSIM_CLI_PATH="$<TARGET_FILE:trnsim>")
 # --- montecarlo ---
-trnsim_add_test(sim_montecarlo SOURCES montecarlo_test.cpp LIBS trnsim::montecarlo)
+trnsim_add_test(sim_montecarlo SOURCES montecarlo_test.cpp LIBS trnsim::montecarlo
+  nlohmann_json::nlohmann_json)
 trnsim_add_test(sim_mc_cli SOURCES mc_cli_test.cpp LIBS trnsim::core nlohmann_json::nlohmann_json
   LABELS e2e)
 target_compile_definitions(test_sim_mc_cli PRIVATE TRNSIM_CLI_PATH="$<TARGET_FILE:trnsim>")

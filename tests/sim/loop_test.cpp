@@ -55,9 +55,10 @@ class LoopTest : public ::testing::Test {
     o.limit_propellant = false;
     return o;
   }
-  static FlightResult FlyWith(const std::function<void(FlightSimulator&)>& configure) {
+  static FlightResult FlyWith(const std::function<void(FlightSimulator&)>& configure,
+                              const DescentGuidanceConfig& guidance = DescentGuidanceConfig{}) {
     EXPECT_TRUE(plan_->success) << plan_->message;
-    FlightSimulator sim(World(), OrbitConfig{}, DescentGuidanceConfig{}, FlightOptions{});
+    FlightSimulator sim(World(), OrbitConfig{}, guidance, FlightOptions{});
     configure(sim);
     return sim.Fly(plan_->plan);
   }
@@ -118,13 +119,32 @@ TEST_F(LoopTest, GatesAndGuidanceUseTheEstimate) {
   EXPECT_TRUE(std::isnan(r.engine_cutoff_time_s));
 }
 
+TEST_F(LoopTest, ContactSensingLandsAtTheDesignSpeedWhateverTheHeightError) {
+  // The estimate is 1.5 m (and 6 m) low: below an estimated height of zero
+  // the vertical descent holds the touchdown speed until the legs touch.
+  for (double low_m : {1.5, 6.0}) {
+    const FlightResult r = FlyWith([&](FlightSimulator& sim) {
+      sim.set_nav_error(InM(Eigen::Vector3d(0.0, 0.0, -low_m)), Eigen::Vector3d::Zero());
+    });
+    ASSERT_EQ(r.outcome, Outcome::kLanded) << r.reason;
+    const EventRecord* td = r.FindEvent("touchdown");
+    ASSERT_NE(td, nullptr);
+    EXPECT_TRUE(std::isnan(r.engine_cutoff_time_s)) << low_m;
+    EXPECT_NEAR(std::abs(td->v_L.z()), 0.8, 0.05) << low_m;
+  }
+}
+
 TEST_F(LoopTest, EngineIsCutAtTouchdownDetection) {
-  // The estimate is 1.5 m low: the estimated height reaches the cut-off
-  // height (-1 m) 0.5 m above the ground, the engine is cut and the vehicle
-  // falls the rest: v = sqrt(0.8^2 + 2 g 0.5).
-  const FlightResult r = FlyWith([&](FlightSimulator& sim) {
-    sim.set_nav_error(InM(Eigen::Vector3d(0.0, 0.0, -1.5)), Eigen::Vector3d::Zero());
-  });
+  // Detection on the estimate: the estimate is 1.5 m low, the estimated
+  // height reaches the cut-off height (-1 m) 0.5 m above the ground, the
+  // engine is cut and the vehicle falls the rest: v = sqrt(0.8^2 + 2 g 0.5).
+  DescentGuidanceConfig guidance;
+  guidance.vertical_descent.touchdown_detection = TouchdownDetection::kEstimate;
+  const FlightResult r = FlyWith(
+      [&](FlightSimulator& sim) {
+        sim.set_nav_error(InM(Eigen::Vector3d(0.0, 0.0, -1.5)), Eigen::Vector3d::Zero());
+      },
+      guidance);
   const EventRecord* td = r.FindEvent("touchdown");
   ASSERT_NE(td, nullptr) << r.reason;
   ASSERT_TRUE(std::isfinite(r.engine_cutoff_time_s));

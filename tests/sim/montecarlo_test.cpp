@@ -1,12 +1,13 @@
 // Monte Carlo campaigns without the CLI: the statistics against closed forms,
-// the dispersions' draws against their distributions, and the dispersion
-// errors.
+// the dispersions' draws against their distributions, the dispersion
+// errors, and the aggregation of run folders.
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <set>
 
 #include "core/errors.h"
@@ -14,6 +15,7 @@
 #include "core/rng.h"
 #include "sensors/imu.h"
 #include "sim/dispersion.h"
+#include "sim/montecarlo/campaign.h"
 #include "sim/montecarlo/statistics.h"
 #include "sim/scenario.h"
 #include "tests/sensors/stats_util.h"
@@ -307,6 +309,53 @@ TEST(McDispersions, IntegerUniformDrawsCoverTheRange) {
   double chi2 = 0.0;
   for (int c : count) chi2 += (c - n / 5.0) * (c - n / 5.0) / (n / 5.0);
   EXPECT_LT(chi2, testing::ChiSquareQuantile(4, 2.3263));
+}
+
+// --- aggregation ---
+
+TEST(McAggregate, HdaBlocksArePooledAcrossRuns) {
+  const fs::path dir = testing::MakeTempDir("mc_aggregate_hda");
+  WriteFileAtomically(dir / "campaign.json",
+                      R"({"scenario": "s.yaml", "seed": 3, "runs": 3, "dispersions": []})");
+  auto run = [&](int i, const std::string& hda) {
+    fs::create_directories(dir / "runs" / CampaignRunName(i));
+    WriteFileAtomically(dir / "runs" / CampaignRunName(i) / "summary.json",
+                        R"({"outcome": "landed", "hda": )" + hda + "}");
+  };
+  auto cells = [](int tp, int fn, int fp, int tn) {
+    return R"("cells": {"true_positive": )" + std::to_string(tp) + R"(, "false_negative": )" +
+           std::to_string(fn) + R"(, "false_positive": )" + std::to_string(fp) +
+           R"(, "true_negative": )" + std::to_string(tn) + R"(, "no_data": 0})";
+  };
+  run(0, R"({"status": "ok", "site_truly_safe": true, "false_negative_rate": 0.010989, )"
+         R"("false_positive_rate": 0.011, )" +
+             cells(90, 1, 10, 899) + "}");
+  run(1, R"({"status": "ok", "site_truly_safe": false, "false_negative_rate": 0.0909, )"
+         R"("false_positive_rate": 0.0, )" +
+             cells(50, 5, 0, 945) + "}");
+  run(2, R"({"status": "failed", "site_truly_safe": false})");
+  AggregateCampaign(dir);
+  const nlohmann::json j = nlohmann::json::parse(ReadTextFile(dir / "mc_summary.json"));
+  const nlohmann::json& h = j.at("hda");
+  EXPECT_EQ(h["runs"], 3);
+  EXPECT_EQ(h["ok"], 2);
+  EXPECT_EQ(h["failed"], 1);
+  EXPECT_EQ(h["site_truly_safe"], 1);
+  EXPECT_NEAR(h["site_truly_safe_fraction"].get<double>(), 1.0 / 3.0, 1e-12);
+  EXPECT_NEAR(h["ok_site_truly_safe_fraction"].get<double>(), 0.5, 1e-12);
+  EXPECT_EQ(h["ok_runs_with_an_unsafe_site"], nlohmann::json::array({1}));
+  EXPECT_NEAR(h["false_negative_rate"]["pooled"].get<double>(), 6.0 / 146.0, 1e-12);
+  EXPECT_EQ(h["false_negative_rate"]["runs_above_1pct"], 2);
+  EXPECT_NEAR(h["false_positive_rate"]["pooled"].get<double>(), 10.0 / 1854.0, 1e-12);
+  // A campaign without HDA has no block.
+  const fs::path plain = testing::MakeTempDir("mc_aggregate_plain");
+  WriteFileAtomically(plain / "campaign.json",
+                      R"({"scenario": "s.yaml", "seed": 3, "runs": 1, "dispersions": []})");
+  fs::create_directories(plain / "runs" / CampaignRunName(0));
+  WriteFileAtomically(plain / "runs" / CampaignRunName(0) / "summary.json",
+                      R"({"outcome": "crashed"})");
+  AggregateCampaign(plain);
+  EXPECT_FALSE(nlohmann::json::parse(ReadTextFile(plain / "mc_summary.json")).contains("hda"));
 }
 
 }  // namespace
