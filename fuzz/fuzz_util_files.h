@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <system_error>
 
 namespace trnsim::fuzz {
 
@@ -21,6 +22,16 @@ inline std::filesystem::path TempPath(const std::string& name) {
 inline void WriteBytes(const std::filesystem::path& path, const uint8_t* data, size_t size) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   out.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
+}
+
+/// Writes the input to the temporary file `name`, runs f(path), removes it.
+template <typename F>
+void WithTempFile(const std::string& name, const uint8_t* data, size_t size, F&& f) {
+  const std::filesystem::path path = TempPath(name);
+  WriteBytes(path, data, size);
+  f(path);
+  std::error_code ec;
+  std::filesystem::remove(path, ec);
 }
 
 }  // namespace trnsim::fuzz

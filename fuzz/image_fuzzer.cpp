@@ -13,13 +13,11 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace trnsim;
-  const auto path = fuzz::TempPath("image");
-  fuzz::WriteBytes(path, data, size);
-  fuzz::ExpectOnlyTypedErrors([&] {
-    const trn::GrayImage g = trn::LoadGrayImage(path);
-    TRNSIM_DEMAND(g.pixels.size() == static_cast<size_t>(g.width) * g.height);
+  fuzz::WithTempFile("image", data, size, [](const std::filesystem::path& path) {
+    fuzz::ExpectOnlyTypedErrors([&] {
+      const trn::GrayImage g = trn::LoadGrayImage(path);
+      TRNSIM_DEMAND(g.pixels.size() == static_cast<size_t>(g.width) * g.height);
+    });
   });
-  std::error_code ec;
-  std::filesystem::remove(path, ec);
   return 0;
 }

@@ -13,15 +13,11 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace trnsim;
-  const auto path = fuzz::TempPath("frame.json");
-  fuzz::WriteBytes(path, data, size);
-  fuzz::ExpectOnlyTypedErrors([&] {
-    const trn::FrameSidecar f = trn::ReadFrameSidecar(path);
-    const Eigen::Vector3d ray =
-        f.camera.CalcRay_C(Eigen::Vector2d(0.5 * f.camera.width, 0.5 * f.camera.height));
-    (void)ray;
+  fuzz::WithTempFile("frame.json", data, size, [](const std::filesystem::path& path) {
+    fuzz::ExpectOnlyTypedErrors([&] {
+      const trn::FrameSidecar f = trn::ReadFrameSidecar(path);
+      (void)f.camera.CalcRay_C(Eigen::Vector2d(0.5 * f.camera.width, 0.5 * f.camera.height));
+    });
   });
-  std::error_code ec;
-  std::filesystem::remove(path, ec);
   return 0;
 }
