@@ -24,15 +24,18 @@ function(trnsim_add_test name)
   if(NOT T_LABELS)
     set(T_LABELS unit)
   endif()
+  # Without TRNSIM_BUILD_E2E_TESTS an e2e executable is declared (later
+  # target_* calls still apply) but neither built nor registered: the
+  # sanitizer preset runs the unit label only.
+  set(exclude "")
   if(T_LABELS STREQUAL "e2e" AND NOT TRNSIM_BUILD_E2E_TESTS)
-    # Declared (later target_* calls still apply) but not built or registered:
-    # the sanitizer preset runs the unit label only.
-    add_executable(test_${name} EXCLUDE_FROM_ALL ${T_SOURCES})
-    target_link_libraries(test_${name} PRIVATE trnsim_test_util ${T_LIBS})
+    set(exclude EXCLUDE_FROM_ALL)
+  endif()
+  add_executable(test_${name} ${exclude} ${T_SOURCES})
+  target_link_libraries(test_${name} PRIVATE trnsim_test_util ${T_LIBS})
+  if(exclude)
     return()
   endif()
-  add_executable(test_${name} ${T_SOURCES})
-  target_link_libraries(test_${name} PRIVATE trnsim_test_util ${T_LIBS})
   trnsim_target_options(test_${name})
   add_dependencies(test_${name} trnsim)
   if(TRNSIM_SANITIZE)

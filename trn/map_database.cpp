@@ -240,18 +240,7 @@ MapDatabase ReadMapDatabase(const std::filesystem::path& dir) {
   } catch (const ConfigError& e) {
     throw DataError(json_path, fmt::format("{}: {}", e.key(), e.message()));
   }
-  DemConfig dc;
-  dc.reference_auto = false;
-  dc.reference = ReferenceSurface::None();
-  dc.path = dir / "ortho.tif";
-  GeoRaster ortho = ReadDem(dc).raster;
-  dc.path = dir / "dem.tif";
-  GeoRaster dem = ReadDem(dc).raster;
-  if (ortho.rows() != dem.rows() || ortho.cols() != dem.cols()) {
-    throw DataError(dir, "ortho.tif and dem.tif differ in size");
-  }
-  // Both rasters on the grid map.json describes (to a hundredth of a post),
-  // with the map centre on it.
+  // The grid both rasters must lie on, with the map centre on it.
   GeoGrid want;
   try {
     const nlohmann::json& g = j.at("grid");
@@ -264,6 +253,23 @@ MapDatabase ReadMapDatabase(const std::filesystem::path& dir) {
   } catch (const nlohmann::json::exception& e) {
     throw DataError(json_path, std::string("missing or malformed key: ") + e.what());
   }
+  const Eigen::Vector2d centre_px(
+      std::remainder(c.center_lon_rad - want.lon0_rad, 2 * kPi) / want.dlon_rad,
+      (c.center_lat_rad - want.lat0_rad) / want.dlat_rad);
+  if (!(centre_px.x() >= -0.5 && centre_px.x() <= want.cols - 0.5 && centre_px.y() >= -0.5 &&
+        centre_px.y() <= want.rows - 0.5)) {
+    throw DataError(json_path,
+                    "the map centre (frame.center_lat_deg, center_lon_deg) lies off "
+                    "its grid");
+  }
+  DemConfig dc;
+  dc.reference_auto = false;
+  dc.reference = ReferenceSurface::None();
+  dc.path = dir / "ortho.tif";
+  GeoRaster ortho = ReadDem(dc).raster;
+  dc.path = dir / "dem.tif";
+  GeoRaster dem = ReadDem(dc).raster;
+  // Both rasters on that grid (to a hundredth of a post).
   for (const auto& [name, r] :
        {std::pair<const char*, const GeoRaster*>{"ortho.tif", &ortho}, {"dem.tif", &dem}}) {
     const GeoGrid& g = r->grid();
@@ -277,15 +283,6 @@ MapDatabase ReadMapDatabase(const std::filesystem::path& dir) {
                                               "gives ({} x {} posts)",
                                               g.cols, g.rows, want.cols, want.rows));
     }
-  }
-  const Eigen::Vector2d centre_px(
-      std::remainder(c.center_lon_rad - want.lon0_rad, 2 * kPi) / want.dlon_rad,
-      (c.center_lat_rad - want.lat0_rad) / want.dlat_rad);
-  if (!(centre_px.x() >= -0.5 && centre_px.x() <= want.cols - 0.5 && centre_px.y() >= -0.5 &&
-        centre_px.y() <= want.rows - 0.5)) {
-    throw DataError(json_path,
-                    "the map centre (frame.center_lat_deg, center_lon_deg) lies off "
-                    "its grid");
   }
   return MapDatabase(c, std::move(ortho), std::move(dem), j.value("source", std::string()));
 }
