@@ -3,7 +3,10 @@
 #include <fmt/format.h>
 #include <gdal_priv.h>
 
+#include <array>
+#include <cctype>
 #include <cmath>
+#include <fstream>
 #include <limits>
 #include <memory>
 #include <stdexcept>
@@ -144,10 +147,30 @@ Image<float> ReadFloatImage(const std::filesystem::path& path) {
   return ReadBand<float>(path, GDT_Float32);
 }
 
+ImageFormat SniffImageFormat(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::array<unsigned char, 8> b{};
+  in.read(reinterpret_cast<char*>(b.data()), b.size());
+  const std::streamsize n = in.gcount();
+  if (n >= 8 && b == std::array<unsigned char, 8>{0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'}) {
+    return ImageFormat::kPng;
+  }
+  if (n >= 4 && ((b[0] == 'I' && b[1] == 'I' && (b[2] == 42 || b[2] == 43) && b[3] == 0) ||
+                 (b[0] == 'M' && b[1] == 'M' && b[2] == 0 && (b[3] == 42 || b[3] == 43)))) {
+    return ImageFormat::kTiff;
+  }
+  if (n >= 3 && b[0] == 'P' && (b[1] == '5' || b[1] == '6') && std::isspace(b[2])) {
+    return ImageFormat::kPnm;
+  }
+  return ImageFormat::kUnknown;
+}
+
 std::pair<int, int> ProbeImageSize(const std::filesystem::path& path) {
   GDALAllRegister();
   CPLPushErrorHandler(CPLQuietErrorHandler);
-  DatasetPtr ds(GDALDataset::FromHandle(GDALOpen(path.c_str(), GA_ReadOnly)));
+  const char* const drivers[] = {"PNG", "GTiff", "PNM", nullptr};
+  DatasetPtr ds(GDALDataset::FromHandle(
+      GDALOpenEx(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY, drivers, nullptr, nullptr)));
   CPLPopErrorHandler();
   if (!ds) return {0, 0};
   return {ds->GetRasterXSize(), ds->GetRasterYSize()};

@@ -31,8 +31,19 @@ void WriteFloatTiff(const std::filesystem::path& path, const Image<float>& image
 Image<uint16_t> ReadGrayImage(const std::filesystem::path& path);
 Image<float> ReadFloatImage(const std::filesystem::path& path);
 
-/// Width and height of an image GDAL can open, from its header alone (no
-/// pixel is decoded); {0, 0} when GDAL cannot open it.
+/// The image formats trnsim reads as camera and map images.
+enum class ImageFormat { kUnknown, kPng, kTiff, kPnm };
+
+/// The format from the file's first bytes: PNG, TIFF (classic or BigTIFF,
+/// either byte order) or binary PGM/PPM ("P5", "P6"); kUnknown otherwise
+/// (also for a file that cannot be read). Reading only these keeps a file
+/// away from the dozens of other decoders OpenCV and GDAL carry (DICOM,
+/// JPEG 2000, OpenEXR, ...).
+ImageFormat SniffImageFormat(const std::filesystem::path& path);
+
+/// Width and height from the header alone (no pixel is decoded), opened
+/// with GDAL's PNG, GTiff and PNM drivers only; {0, 0} when none of them
+/// can open it.
 std::pair<int, int> ProbeImageSize(const std::filesystem::path& path);
 
 }  // namespace trnsim

@@ -358,14 +358,26 @@ std::string RegistrationResult::ToJson() const {
 
 GrayImage LoadGrayImage(const std::filesystem::path& path) {
   if (!std::filesystem::exists(path)) throw DataError(path, "no such image");
-  // OpenCV decodes headers of up to 2^30 pixels before anything can be
-  // checked; GDAL reads the size from the header alone (PNG, TIFF, PNM, ...).
-  if (const auto [w, h] = ProbeImageSize(path); w > 0 && h > 0) {
-    const std::string too_big = CheckMemoryBudget(
-        12.0 * w * h, fmt::format("{} x {} pixels, decoded and as float32", w, h));
-    if (!too_big.empty()) throw DataError(path, "the image " + too_big);
+  // Only PNG, TIFF and binary PGM/PPM reach a decoder: OpenCV picks one of
+  // its dozen (DICOM, JPEG 2000, OpenEXR, ...) from the first bytes.
+  if (SniffImageFormat(path) == ImageFormat::kUnknown) {
+    throw DataError(path, "not a PNG, TIFF or binary PGM (P5) image");
   }
-  cv::Mat m = cv::imread(path.string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
+  // OpenCV decodes headers of up to 2^30 pixels before anything can be
+  // checked; GDAL reads the size from the header alone.
+  const auto [w, h] = ProbeImageSize(path);
+  if (w <= 0 || h <= 0) throw DataError(path, "unreadable image header (a truncated or corrupt file?)");
+  const std::string too_big = CheckMemoryBudget(
+      12.0 * w * h, fmt::format("{} x {} pixels, decoded and as float32", w, h));
+  if (!too_big.empty()) throw DataError(path, "the image " + too_big);
+  cv::Mat m;
+  try {
+    // imread throws for some headers (a height over 2^20 rows) instead of
+    // returning an empty image.
+    m = cv::imread(path.string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
+  } catch (const cv::Exception& e) {
+    throw DataError(path, fmt::format("unreadable image ({})", e.err));
+  }
   if (m.empty()) throw DataError(path, "not a readable image (PNG, TIFF, PGM)");
   if (m.channels() == 3) cv::cvtColor(m, m, cv::COLOR_BGR2GRAY);
   if (m.channels() == 4) cv::cvtColor(m, m, cv::COLOR_BGRA2GRAY);
