@@ -9,6 +9,12 @@ function(trnsim_target_options target)
   if(TRNSIM_SANITIZE)
     target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer)
     target_link_options(${target} PRIVATE -fsanitize=address,undefined)
+    # Eigen assumes glibc's 16-byte-aligned malloc except under ASan, where it
+    # offsets its own allocations; Debian's static libceres (no ASan) and our
+    # code then share Eigen's inline allocators with two layouts, and a
+    # matrix allocated by one is freed by the other (ASan: bad-free).
+    # ASan's malloc is 16-byte aligned on x86-64 as well.
+    target_compile_definitions(${target} PRIVATE EIGEN_MALLOC_ALREADY_ALIGNED=1)
   endif()
   if(CMAKE_BUILD_TYPE STREQUAL "Debug")
     target_compile_definitions(${target} PRIVATE EIGEN_INITIALIZE_MATRICES_BY_NAN)

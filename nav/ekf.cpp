@@ -11,6 +11,7 @@
 
 #include "core/frames.h"
 #include "env/moon.h"
+#include "nav/nav_models.h"
 
 namespace trnsim {
 namespace {
@@ -224,67 +225,8 @@ void Ekf::Update(const char* type, const MeasurementHeader& h, const Eigen::Matr
 std::string Ekf::CalcRangeToMap(const Eigen::Vector3d& p, const Eigen::Vector3d& d,
                                 double baseline_e_m, double baseline_n_m, double* range_m,
                                 Eigen::Vector3d* normal_M, double* roughness_m) const {
-  const Ellipsoid& E = Ellipsoid::Moon();
-  const Geodetic g0 = E.CalcGeodetic(p);
-  const Eigen::Vector3d up = E.CalcNormal(g0.lat_rad, g0.lon_rad);
-  if (-d.dot(up) < 0.05) return "beam does not point down";
-  const double be = std::max(baseline_e_m, map_.resolution_m());
-  const double bn = std::max(baseline_n_m, map_.resolution_m());
-  // The map's plane around (lat, lon): heights at +-b East and North.
-  struct Plane {
-    Eigen::Vector3d n_M;
-    double rough = 0.0;
-    bool ok = false;
-  };
-  // Least-squares plane through the 3 x 3 grid of heights at 0, +-b East
-  // and North; the residuals' RMS is the terrain the plane leaves out.
-  auto plane_at = [&](const Geodetic& g) {
-    Plane pl;
-    const double r_lat = E.CalcSurfaceRadius(g.lat_rad);
-    const double dlat = bn / r_lat, dlon = be / (r_lat * std::max(std::cos(g.lat_rad), 1e-6));
-    double h[3][3];
-    double mean = 0.0, ge = 0.0, gn = 0.0;
-    for (int a = -1; a <= 1; ++a) {
-      for (int c = -1; c <= 1; ++c) {
-        const double v = map_.CalcHeight(g.lat_rad + c * dlat, g.lon_rad + a * dlon);
-        if (!std::isfinite(v)) return pl;
-        h[a + 1][c + 1] = v;
-        mean += v / 9.0;
-        ge += a * v / (6.0 * be);
-        gn += c * v / (6.0 * bn);
-      }
-    }
-    double ss = 0.0;
-    for (int a = -1; a <= 1; ++a) {
-      for (int c = -1; c <= 1; ++c) {
-        const double r = h[a + 1][c + 1] - (mean + ge * a * be + gn * c * bn);
-        ss += r * r;
-      }
-    }
-    const Eigen::Vector3d n_enu = Eigen::Vector3d(-ge, -gn, 1.0).normalized();
-    pl.n_M = E.CalcRotationEnu(g.lat_rad, g.lon_rad) * n_enu;
-    pl.rough = std::sqrt(ss / 6.0);
-    pl.ok = true;
-    return pl;
-  };
-  double s = 0.0;
-  Plane pl;
-  for (int i = 0; i < 30; ++i) {
-    const Eigen::Vector3d q = p + s * d;
-    const Geodetic g = E.CalcGeodetic(q);
-    const double hm = map_.CalcHeight(g.lat_rad, g.lon_rad);
-    if (!std::isfinite(hm)) return "beam leaves the onboard map";
-    const double above = g.alt_m - hm;
-    pl = plane_at(g);
-    if (!pl.ok) return "beam leaves the onboard map";
-    if (std::abs(above) < 1e-3) break;
-    s += above / std::max(-d.dot(pl.n_M), 0.05);
-  }
-  if (!(s > 0.0)) return "estimated position below the onboard map";
-  *range_m = s;
-  *normal_M = pl.n_M;
-  if (roughness_m) *roughness_m = pl.rough;
-  return "";
+  return navmodel::CalcRangeToMap(map_, p, d, baseline_e_m, baseline_n_m, range_m, normal_M,
+                                  roughness_m);
 }
 
 void Ekf::ProcessAltimeter(const AltimeterMeasurement& m) {
@@ -294,62 +236,21 @@ void Ekf::ProcessAltimeter(const AltimeterMeasurement& m) {
     return;
   }
   PropagateTo(m.t.seconds());
-  const Eigen::Vector3d d = m.dir_M.normalized();
-  double r = 0.0;
-  Eigen::Vector3d n;
-  // The plane is fitted over the horizontal 1-sigmas of the estimate: with a
-  // position known to hundreds of metres the terrain's small-scale slopes say
-  // nothing about where the vehicle is, and their heights enter as noise.
-  const Ellipsoid& E = Ellipsoid::Moon();
-  const Geodetic g = E.CalcGeodetic(x_.segment<3>(kP));
-  const Eigen::Matrix3d R_ME = E.CalcRotationEnu(g.lat_rad, g.lon_rad);
-  const Eigen::Matrix3d P_enu = R_ME.transpose() * P_.block<3, 3>(kP, kP) * R_ME;
-  const double sigma_e = std::sqrt(std::max(P_enu(0, 0), 0.0));
-  const double sigma_n = std::sqrt(std::max(P_enu(1, 1), 0.0));
-  double rough = 0.0;
-  const std::string why = CalcRangeToMap(x_.segment<3>(kP), d, sigma_e, sigma_n, &r, &n, &rough);
-  if (!why.empty()) {
+  const double dt_alt = last_altimeter_t_ < t_ ? t_ - last_altimeter_t_ : 0.0;
+  const navmodel::Linearization<1> lin =
+      navmodel::LinearizeAltimeter(config_, map_, x_, P_.block<3, 3>(kP, kP), dt_alt, m);
+  if (!lin.why.empty()) {
     NavUpdateRecord rec;
     rec.t_s = m.t.seconds();
     rec.type = "altimeter";
     rec.sensor = m.sensor;
     rec.dim = 1;
-    rec.reason = why;
+    rec.reason = lin.why;
     updates_.push_back(std::move(rec));
     return;
   }
-  const double scale = 1.0 + x_[kSalt];
-  const double predicted = r * scale + x_[kBalt];
-  Eigen::Matrix<double, 1, kN> H = Eigen::Matrix<double, 1, kN>::Zero();
-  // The plane's normal (terrain-relative: the slopes tell the horizontal
-  // position), or the local vertical with the slopes' height change over the
-  // horizontal uncertainty as noise (the default: no horizontal information
-  // from one range, so no false lock on a terrain feature).
-  const Eigen::Vector3d up = R_ME.col(2);
-  const Eigen::Vector3d n_enu = R_ME.transpose() * n;
-  const Eigen::Vector3d nh = config_.altimeter_terrain_slope ? n : up;
-  const double nd = nh.dot(d);
-  H.block<1, 3>(0, kP) = -scale * nh.transpose() / nd;
-  H(0, kBalt) = 1.0;
-  H(0, kSalt) = r;
-  Eigen::Matrix<double, 1, 1> R;
-  // The residual terrain error repeats from one sample to the next while the
-  // ground track moves less than the horizontal uncertainty between them:
-  // count it once per such stretch (its variance times the samples in it).
-  const Eigen::Vector3d v_enu = R_ME.transpose() * x_.segment<3>(kV);
-  const double dt_alt = last_altimeter_t_ < t_ ? t_ - last_altimeter_t_ : 0.0;
   last_altimeter_t_ = t_;
-  const double moved = v_enu.head<2>().norm() * dt_alt;
-  const double repeats = std::clamp(std::max(sigma_e, sigma_n) / std::max(moved, 1e-3), 1.0, 100.0);
-  double var_h = config_.map_sigma_m * config_.map_sigma_m + repeats * rough * rough;
-  if (!config_.altimeter_terrain_slope && n_enu.z() > 0.0) {
-    const double se = n_enu.x() / n_enu.z() * sigma_e, sn = n_enu.y() / n_enu.z() * sigma_n;
-    var_h += se * se + sn * sn;
-  }
-  R(0, 0) = m.sigma_m * m.sigma_m + var_h / (nd * nd);
-  Eigen::Matrix<double, 1, 1> y;
-  y(0) = m.range_m - predicted;
-  Update<1>("altimeter", m, y, H, R);
+  Update<1>("altimeter", m, lin.y, lin.H, lin.R);
 }
 
 void Ekf::ProcessVelocimeter(const VelocimeterMeasurement& m) {
@@ -359,18 +260,8 @@ void Ekf::ProcessVelocimeter(const VelocimeterMeasurement& m) {
     return;
   }
   PropagateTo(m.t.seconds());
-  const Ellipsoid& E = Ellipsoid::Moon();
-  const Geodetic g = E.CalcGeodetic(x_.segment<3>(kP));
-  const Eigen::Matrix3d R_ME = E.CalcRotationEnu(g.lat_rad, g.lon_rad);
-  const Eigen::Vector3d v_enu = R_ME.transpose() * x_.segment<3>(kV);
-  const Eigen::Vector3d scale = Eigen::Vector3d::Ones() + x_.segment<3>(kSvel);
-  const Eigen::Vector3d predicted = scale.cwiseProduct(v_enu) + x_.segment<3>(kBvel);
-  Eigen::Matrix<double, 3, kN> H = Eigen::Matrix<double, 3, kN>::Zero();
-  H.block<3, 3>(0, kV) = scale.asDiagonal() * R_ME.transpose();
-  H.block<3, 3>(0, kBvel).setIdentity();
-  H.block<3, 3>(0, kSvel) = v_enu.asDiagonal();
-  const Eigen::Matrix3d R = m.sigma_mps.cwiseAbs2().asDiagonal();
-  Update<3>("velocimeter", m, Eigen::Vector3d(m.v_enu_mps - predicted), H, R);
+  const navmodel::Linearization<3> lin = navmodel::LinearizeVelocimeter(x_, m);
+  Update<3>("velocimeter", m, lin.y, lin.H, lin.R);
 }
 
 void Ekf::ProcessTrnFix(const TrnFixMeasurement& m) {
@@ -384,13 +275,8 @@ void Ekf::ProcessTrnFix(const TrnFixMeasurement& m) {
     return;
   }
   PropagateTo(m.t.seconds());
-  // The vehicle position from the camera's, with the lever arm on the last
-  // known attitude.
-  const Eigen::Vector3d z = m.p_MS_M - R_MB_ * m.p_BS_B;
-  Eigen::Matrix<double, 3, kN> H = Eigen::Matrix<double, 3, kN>::Zero();
-  H.block<3, 3>(0, kP).setIdentity();
-  const Eigen::Matrix3d R = 0.5 * (m.cov_p_M + m.cov_p_M.transpose());
-  Update<3>("trn", m, Eigen::Vector3d(z - x_.segment<3>(kP)), H, R);
+  const navmodel::Linearization<3> lin = navmodel::LinearizeTrnFix(x_, R_MB_, m);
+  Update<3>("trn", m, lin.y, lin.H, lin.R);
 }
 
 }  // namespace trnsim

@@ -44,13 +44,7 @@ class Ekf final : public NavFilter {
   Eigen::MatrixXd state_covariance() const override { return P_; }
   double time_s() const { return t_; }
 
-  /// Slant range from p_MB_M along the unit direction dir_M to the onboard
-  /// map, and the outward normal in M of the map's plane there, fitted over
-  /// +-baseline_e_m East and +-baseline_n_m North (at least the map's post
-  /// spacing), by least squares through the 3 x 3 grid of heights at 0 and
-  /// +-baseline. With `roughness_m`, also the RMS of the fit's residuals: the
-  /// terrain the plane does not describe. Returns an empty string on success, else why there is no
-  /// range.
+  /// navmodel::CalcRangeToMap (nav/nav_models.h) on the onboard map.
   std::string CalcRangeToMap(const Eigen::Vector3d& p_MB_M, const Eigen::Vector3d& dir_M,
                              double baseline_e_m, double baseline_n_m, double* range_m,
                              Eigen::Vector3d* normal_M, double* roughness_m = nullptr) const;

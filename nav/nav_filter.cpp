@@ -8,6 +8,7 @@
 
 #include "core/output.h"
 #include "nav/ekf.h"
+#include "nav/smoother.h"
 
 namespace trnsim {
 
@@ -51,8 +52,20 @@ NavFilterConfig LoadNavFilterConfig(const ConfigNode& nav) {
   if (!StringToNavEstimator(est, &c.estimator)) {
     nav.Fail("estimator", "unknown estimator '" + est + "' (ekf, smoother)");
   }
-  if (c.estimator == NavEstimator::kSmoother) {
-    nav.Fail("estimator", "estimator 'smoother' is not available in this build; use ekf");
+  {
+    const ConfigNode k = nav.Child("smoother");
+    SmootherConfig& sm = c.smoother;
+    k.Read("keyframe_rate_hz", &sm.keyframe_rate_hz);
+    k.CheckRange("keyframe_rate_hz", sm.keyframe_rate_hz, 1.0, 50.0);
+    k.Read("window_keyframes", &sm.window_keyframes);
+    k.CheckRange("window_keyframes", sm.window_keyframes, 2, 200);
+    k.Read("coast_keyframe_period_s", &sm.coast_keyframe_period_s);
+    k.CheckRange("coast_keyframe_period_s", sm.coast_keyframe_period_s, 1.0, 600.0);
+    k.Read("huber_sigma", &sm.huber_sigma);
+    k.CheckRange("huber_sigma", sm.huber_sigma, 0.0, 1.0e3, true);
+    k.Read("max_iterations", &sm.max_iterations);
+    k.CheckRange("max_iterations", sm.max_iterations, 1, 100);
+    k.Finish();
   }
   {
     const ConfigNode k = nav.Child("initial_knowledge");
@@ -87,6 +100,10 @@ NavFilterConfig LoadNavFilterConfig(const ConfigNode& nav) {
     nav.Read(s.key, s.value);
     nav.CheckRange(s.key, *s.value, 0.0, s.hi);
   }
+  if (c.estimator == NavEstimator::kSmoother && !(c.accel_bias_walk_mps2_rts > 0.0)) {
+    nav.Fail("accel_bias_walk_mps2_rts",
+             "must be > 0 for the smoother (it links the keyframes' accelerometer biases)");
+  }
   nav.Read("altimeter_terrain_slope", &c.altimeter_terrain_slope);
   nav.Read("gate_probability", &c.gate_probability);
   nav.CheckRange("gate_probability", c.gate_probability, 0.5, 1.0, false, true);
@@ -101,7 +118,8 @@ std::string FormatNavFilterConfig(const NavFilterConfig& c) {
       "accel_bias_walk_mps2_rts: {}, altimeter_bias_sigma_m: {}, altimeter_scale_sigma: {}, "
       "velocimeter_bias_sigma_mps: {}, velocimeter_scale_sigma: {}, "
       "velocimeter_bias_walk_mps_rts: {}, map_sigma_m: {}, altimeter_terrain_slope: {}, "
-      "gate_probability: {}",
+      "gate_probability: {}, smoother: {{keyframe_rate_hz: {}, window_keyframes: {}, "
+      "coast_keyframe_period_s: {}, huber_sigma: {}, max_iterations: {}}}",
       NavEstimatorToString(c.estimator), FormatDouble(k.along_track_m),
       FormatDouble(k.cross_track_m), FormatDouble(k.radial_m), FormatDouble(k.velocity_mps),
       c.gravity_degree, FormatDouble(c.gravity_noise_mps2), FormatDouble(c.accel_bias_sigma_mps2),
@@ -109,7 +127,9 @@ std::string FormatNavFilterConfig(const NavFilterConfig& c) {
       FormatDouble(c.altimeter_scale_sigma), FormatDouble(c.velocimeter_bias_sigma_mps),
       FormatDouble(c.velocimeter_scale_sigma), FormatDouble(c.velocimeter_bias_walk_mps_rts),
       FormatDouble(c.map_sigma_m), c.altimeter_terrain_slope ? "true" : "false",
-      FormatDouble(c.gate_probability));
+      FormatDouble(c.gate_probability), FormatDouble(c.smoother.keyframe_rate_hz),
+      c.smoother.window_keyframes, FormatDouble(c.smoother.coast_keyframe_period_s),
+      FormatDouble(c.smoother.huber_sigma), c.smoother.max_iterations);
 }
 
 std::map<std::string, NavUpdateCounts> NavFilter::CountUpdates() const {
@@ -130,6 +150,9 @@ std::map<std::string, NavUpdateCounts> NavFilter::CountUpdates() const {
 std::unique_ptr<NavFilter> MakeNavFilter(const NavFilterConfig& config,
                                          const GravityModel& onboard_gravity,
                                          const TerrainSource& onboard_map) {
+  if (config.estimator == NavEstimator::kSmoother) {
+    return std::make_unique<Smoother>(config, onboard_gravity, onboard_map);
+  }
   return std::make_unique<Ekf>(config, onboard_gravity, onboard_map);
 }
 

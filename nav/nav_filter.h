@@ -5,7 +5,8 @@
 // no simulator: it reads the measurements (core/measurement.h), the onboard
 // map and its own onboard gravity model, never truth.
 //
-// State (estimator `ekf`, nav/ekf.h), 17 components:
+// State (estimator `ekf`, nav/ekf.h, or `smoother`, nav/smoother.h; the
+// measurement models both use are in nav/nav_models.h), 17 components:
 //   p_MB_M (3), v_MB_M (3)                position and velocity in M
 //   b_a_B (3)                             accelerometer bias, in B
 //   b_alt, s_alt (2)                      altimeter bias [m] and scale factor
@@ -51,18 +52,24 @@
 // Scenario block (every key optional; defaults below):
 //   nav:
 //     mode: filter
-//     estimator: ekf
+//     estimator: ekf                       # or smoother
+//     smoother: {keyframe_rate_hz: 2, window_keyframes: 20, coast_keyframe_period_s: 10,
+//                huber_sigma: 3, max_iterations: 10}   # estimator smoother only
 //     initial_knowledge: {along_track_m: 300, cross_track_m: 100, radial_m: 50, velocity_mps: 0.1}
 //     gravity_degree: 4                    # onboard gravity model (truth: the scenario's)
 //     gravity_noise_mps2: 3.0e-4           # white acceleration noise [m/s^2/sqrt(Hz)]: the
 //                                          # onboard gravity's missing degrees
 //     accel_bias_sigma_mps2: 2.94e-3       # prior (300 ug)
-//     accel_bias_walk_mps2_rts: 1.0e-4     # random walk of the estimated bias (absorbs scale
-//     factor) altimeter_bias_sigma_m: 0.5 altimeter_scale_sigma: 0.001 velocimeter_bias_sigma_mps:
-//     0.1 velocimeter_scale_sigma: 0.001 velocimeter_bias_walk_mps_rts: 0.0 map_sigma_m: 2.0 #
-//     vertical error of the onboard map (range update) altimeter_terrain_slope: true        #
-//     Jacobian through the map's plane (see below) gate_probability: 0.9999             # gate: NIS
-//     above this chi-square quantile is rejected
+//     accel_bias_walk_mps2_rts: 1.0e-4     # random walk of the estimated bias
+//                                          # (absorbs the scale factor); > 0 for the smoother
+//     altimeter_bias_sigma_m: 0.5
+//     altimeter_scale_sigma: 0.001
+//     velocimeter_bias_sigma_mps: 0.1
+//     velocimeter_scale_sigma: 0.001
+//     velocimeter_bias_walk_mps_rts: 0.0   # EKF only (the smoother holds it constant)
+//     map_sigma_m: 2.0                     # vertical error of the onboard map
+//     altimeter_terrain_slope: true        # Jacobian through the map's plane (above)
+//     gate_probability: 0.9999             # NIS above this chi-square quantile: rejected
 
 #include <Eigen/Core>
 
@@ -82,7 +89,7 @@ namespace trnsim {
 /// Scenario `nav.estimator`.
 enum class NavEstimator {
   kEkf,       ///< extended Kalman filter (nav/ekf.h)
-  kSmoother,  ///< sliding-window fixed-lag smoother
+  kSmoother,  ///< sliding-window fixed-lag smoother on Ceres (nav/smoother.h)
 };
 std::string NavEstimatorToString(NavEstimator estimator);
 /// Inverse of NavEstimatorToString; returns false for an unknown name.
@@ -103,8 +110,24 @@ Eigen::Matrix<double, 6, 6> CalcInitialKnowledgeCovariance(const InitialKnowledg
                                                            const Eigen::Vector3d& p_MB_M,
                                                            const Eigen::Vector3d& v_MB_M);
 
+/// Scenario `nav.smoother` (estimator `smoother`, nav/smoother.h).
+struct SmootherConfig {
+  /// Keyframes per second while the IMU runs, in [1, 50]; one solve per keyframe.
+  double keyframe_rate_hz = 2.0;
+  /// Keyframes in the window, in [2, 200]; the oldest is marginalised.
+  int window_keyframes = 20;
+  /// Keyframe spacing in the coasts without IMU [s], in [1, 600].
+  double coast_keyframe_period_s = 10.0;
+  /// Huber loss on the whitened measurement residuals (a residual beyond
+  /// this many sigmas weighs linearly), > 0.
+  double huber_sigma = 3.0;
+  /// Gauss-Newton (Levenberg-Marquardt) iterations per solve, in [1, 100].
+  int max_iterations = 10;
+};
+
 struct NavFilterConfig {
   NavEstimator estimator = NavEstimator::kEkf;
+  SmootherConfig smoother;
   InitialKnowledgeConfig initial_knowledge;
   int gravity_degree = 4;
   double gravity_noise_mps2 = 3.0e-4;

@@ -19,6 +19,7 @@
 #include "env/gravity.h"
 #include "env/onboard_map.h"
 #include "nav/nav_filter.h"
+#include "nav/smoother.h"
 #include "render/embree_scene.h"
 #include "render/ray_march.h"
 #include "render/terrain_map.h"
@@ -596,6 +597,19 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
       ups[type] = {{"accepted", c.accepted}, {"rejected", c.rejected}, {"invalid", c.invalid}};
     }
     nav["updates"] = ups;
+    if (const auto* sm = dynamic_cast<const Smoother*>(filter.get())) {
+      const SmootherStats& st = sm->stats();
+      nav["smoother"] = {{"keyframes", st.keyframes},
+                         {"solves", st.solves},
+                         {"marginalized", st.marginalized},
+                         {"solve_ms_mean", st.solves > 0 ? Num(1e3 * st.solve_seconds / st.solves)
+                                                         : nlohmann::json(nullptr)},
+                         {"solve_ms_max", Num(1e3 * st.max_solve_seconds)}};
+      spdlog::info("smoother: {} keyframes, {} solves ({:.2f} ms mean, {:.2f} ms max)",
+                   st.keyframes, st.solves,
+                   st.solves > 0 ? 1e3 * st.solve_seconds / st.solves : 0.0,
+                   1e3 * st.max_solve_seconds);
+    }
     js["nav"] = nav;
   }
   WriteFileAtomically(out_dir / "summary.json", js.dump(2) + "\n");

@@ -366,9 +366,10 @@ GrayImage LoadGrayImage(const std::filesystem::path& path) {
   // OpenCV decodes headers of up to 2^30 pixels before anything can be
   // checked; GDAL reads the size from the header alone.
   const auto [w, h] = ProbeImageSize(path);
-  if (w <= 0 || h <= 0) throw DataError(path, "unreadable image header (a truncated or corrupt file?)");
-  const std::string too_big = CheckMemoryBudget(
-      12.0 * w * h, fmt::format("{} x {} pixels, decoded and as float32", w, h));
+  if (w <= 0 || h <= 0)
+    throw DataError(path, "unreadable image header (a truncated or corrupt file?)");
+  const std::string too_big =
+      CheckMemoryBudget(12.0 * w * h, fmt::format("{} x {} pixels, decoded and as float32", w, h));
   if (!too_big.empty()) throw DataError(path, "the image " + too_big);
   cv::Mat m;
   try {

@@ -21,213 +21,18 @@
 #include "env/moon.h"
 #include "env/terrain.h"
 #include "nav/ekf.h"
+#include "tests/nav/fly_util.h"
 #include "tests/sensors/stats_util.h"
 
 namespace trnsim {
 namespace {
 
-class ZeroGravity final : public GravityModel {
- public:
-  double CalcPotential(const Eigen::Vector3d&) const override { return 0.0; }
-  Eigen::Vector3d CalcAcceleration(const Eigen::Vector3d&) const override {
-    return Eigen::Vector3d::Zero();
-  }
-  double gm() const override { return 0.0; }
-  int degree() const override { return 0; }
-  std::string description() const override { return "zero"; }
-};
-
-// Range from p along d to the reference ellipsoid (the flat map h = 0).
-double RangeToEllipsoid(const Eigen::Vector3d& p, const Eigen::Vector3d& d) {
-  const double a = Ellipsoid::Moon().a(), b = Ellipsoid::Moon().b();
-  const Eigen::Vector3d s(1.0 / a, 1.0 / a, 1.0 / b);
-  const Eigen::Vector3d ps = p.cwiseProduct(s), ds = d.cwiseProduct(s);
-  const double A = ds.squaredNorm(), B = 2.0 * ps.dot(ds), C = ps.squaredNorm() - 1.0;
-  return (-B - std::sqrt(B * B - 4.0 * A * C)) / (2.0 * A);
-}
-
-struct Scenario {
-  bool straight_line = true;  // false: a Kepler arc on point-mass gravity
-  double duration_s = 60.0;
-  double imu_rate_hz = 20.0;
-  double aiding_rate_hz = 2.0;  // altimeter and velocimeter
-  double trn_period_s = 10.0;
-  double trn_sigma_m = 5.0;
-  bool altimeter = true;
-  bool velocimeter = true;
-  std::vector<std::pair<double, double>> trn_outliers;  // (from, to) times: fixes 500 m off
-  std::pair<double, double> altimeter_dropout{-1.0, -1.0};
-};
-
-NavFilterConfig TestConfig() {
-  NavFilterConfig c;
-  c.gravity_noise_mps2 = 1e-7;
-  c.map_sigma_m = 0.0;
-  c.accel_bias_walk_mps2_rts = 1e-5;
-  return c;
-}
-
-struct Outcome {
-  Eigen::Matrix<double, 6, 1> error;  // estimate minus truth at the end (p, v)
-  Eigen::Matrix<double, 6, 6> covariance;
-  double nees = 0.0;
-  std::vector<NavUpdateRecord> updates;
-  Eigen::VectorXd state;
-  std::vector<double> sigma_alt_t, sigma_alt;  // vertical 1-sigma over time
-};
-
-Outcome Fly(const Scenario& sc, uint64_t seed, const NavFilterConfig& cfg = TestConfig()) {
-  const RngStreams streams(seed, 0);
-  Rng rng_init = streams.Stream("init"), rng_imu = streams.Stream("imu"),
-      rng_aid = streams.Stream("aiding"), rng_bias = streams.Stream("bias");
-  ZeroGravity zero;
-  const std::unique_ptr<GravityModel> point = MakeGravityModel("point-mass", 0);
-  const GravityModel& g = sc.straight_line ? static_cast<const GravityModel&>(zero) : *point;
-  const EllipsoidTerrain map;
-  Ekf ekf(cfg, g, map);
-
-  // Truth start.
-  const Ellipsoid& E = Ellipsoid::Moon();
-  const double lat = 0.1, lon = 0.41;
-  Eigen::Vector3d p, v;
-  const Eigen::Matrix3d R_ME = E.CalcRotationEnu(lat, lon);
-  if (sc.straight_line) {
-    p = E.CalcCartesian(Geodetic{lat, lon, 2000.0});
-    v = R_ME * Eigen::Vector3d(50.0, 10.0, -5.0);
-  } else {
-    p = E.CalcCartesian(Geodetic{lat, lon, 100000.0});
-    const double vc = std::sqrt(point->gm() / p.norm());
-    v = R_ME * Eigen::Vector3d(vc, 0.0, 0.0) - MoonAngularVelocity().cross(p);
-  }
-  // Initial knowledge.
-  const Eigen::Matrix<double, 6, 6> P0 =
-      CalcInitialKnowledgeCovariance(cfg.initial_knowledge, p, v);
-  const Eigen::Matrix<double, 6, 6> L0 = P0.llt().matrixL();
-  Eigen::Matrix<double, 6, 1> n0;
-  for (int k = 0; k < 6; ++k) n0[k] = rng_init.Normal();
-  const Eigen::Matrix<double, 6, 1> e0 = L0 * n0;
-  ekf.Initialize(0.0, p + e0.head<3>(), v + e0.tail<3>(), P0);
-
-  // Sensor errors drawn from the filter's priors.
-  Eigen::Vector3d ba;
-  for (int k = 0; k < 3; ++k) ba[k] = cfg.accel_bias_sigma_mps2 * rng_bias.Normal();
-  const double b_alt = cfg.altimeter_bias_sigma_m * rng_bias.Normal();
-  const double s_alt = cfg.altimeter_scale_sigma * rng_bias.Normal();
-  Eigen::Vector3d b_vel, s_vel;
-  for (int k = 0; k < 3; ++k) b_vel[k] = cfg.velocimeter_bias_sigma_mps * rng_bias.Normal();
-  for (int k = 0; k < 3; ++k) s_vel[k] = cfg.velocimeter_scale_sigma * rng_bias.Normal();
-  const double accel_density = 5e-4;  // m/s^2/sqrt(Hz)
-  const double alt_sigma = 1.0, vel_sigma = 0.03;
-
-  // A fixed attitude (a tilted body) and a small constant specific force.
-  const Eigen::Matrix3d R_MB = Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()) * R_ME;
-  const Eigen::Vector3d f_M = R_ME * Eigen::Vector3d(0.0, 0.0, sc.straight_line ? 0.0 : 0.0);
-  const Eigen::Vector3d w = MoonAngularVelocity();
-  auto accel = [&](const Eigen::Vector3d& pp, const Eigen::Vector3d& vv) -> Eigen::Vector3d {
-    return g.CalcAcceleration(pp) - 2.0 * w.cross(vv) - w.cross(w.cross(pp)) + f_M;
-  };
-
-  Outcome out;
-  const double dt = 1.0 / sc.imu_rate_hz;
-  const int steps = static_cast<int>(std::lround(sc.duration_s * sc.imu_rate_hz));
-  const int aid_every = static_cast<int>(std::lround(sc.imu_rate_hz / sc.aiding_rate_hz));
-  const int trn_every = static_cast<int>(std::lround(sc.trn_period_s * sc.imu_rate_hz));
-  for (int i = 1; i <= steps; ++i) {
-    // Truth: RK4 over the IMU interval.
-    const Eigen::Vector3d k1p = v, k1v = accel(p, v);
-    const Eigen::Vector3d k2p = v + 0.5 * dt * k1v, k2v = accel(p + 0.5 * dt * k1p, k2p);
-    const Eigen::Vector3d k3p = v + 0.5 * dt * k2v, k3v = accel(p + 0.5 * dt * k2p, k3p);
-    const Eigen::Vector3d k4p = v + dt * k3v, k4v = accel(p + dt * k3p, k4p);
-    p += dt / 6.0 * (k1p + 2.0 * k2p + 2.0 * k3p + k4p);
-    v += dt / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
-    for (int k = 0; k < 3; ++k) {
-      ba[k] += cfg.accel_bias_walk_mps2_rts * std::sqrt(dt) * rng_bias.Normal();
-    }
-    const SimTime t = SimTime::FromSeconds(i * dt);
-    const double ts = t.seconds();
-    ImuMeasurement imu;
-    imu.sensor = "imu";
-    imu.t = t;
-    imu.valid = true;
-    imu.dt_s = dt;
-    imu.R_MB = R_MB;
-    imu.accel_sigma_mps2 = Eigen::Vector3d::Constant(accel_density / std::sqrt(dt));
-    Eigen::Vector3d f_B = R_MB.transpose() * f_M + ba;
-    for (int k = 0; k < 3; ++k) f_B[k] += imu.accel_sigma_mps2[k] * rng_imu.Normal();
-    imu.f_B_mps2 = f_B;
-    imu.dv_B_mps = f_B * dt;
-    ekf.Process(imu);
-    if (i % aid_every == 0 && sc.straight_line) {
-      if (sc.altimeter) {
-        AltimeterMeasurement alt;
-        alt.sensor = "altimeter";
-        alt.t = t;
-        const Geodetic gp = E.CalcGeodetic(p);
-        alt.dir_M = -E.CalcNormal(gp.lat_rad, gp.lon_rad);
-        const bool dropped = ts >= sc.altimeter_dropout.first && ts <= sc.altimeter_dropout.second;
-        alt.valid = !dropped;
-        alt.range_m = dropped ? std::nan("")
-                              : RangeToEllipsoid(p, alt.dir_M) * (1.0 + s_alt) + b_alt +
-                                    alt_sigma * rng_aid.Normal();
-        alt.sigma_m = alt_sigma;
-        ekf.Process(alt);
-        const Eigen::MatrixXd P = ekf.state_covariance();
-        const Eigen::Vector3d up = -alt.dir_M;
-        out.sigma_alt_t.push_back(ts);
-        out.sigma_alt.push_back(std::sqrt(up.dot(P.block<3, 3>(0, 0) * up)));
-      }
-      if (sc.velocimeter) {
-        VelocimeterMeasurement vel;
-        vel.sensor = "velocimeter";
-        vel.t = t;
-        vel.valid = true;
-        const Geodetic gp = E.CalcGeodetic(p);
-        const Eigen::Vector3d v_enu = E.CalcRotationEnu(gp.lat_rad, gp.lon_rad).transpose() * v;
-        vel.v_enu_mps = (Eigen::Vector3d::Ones() + s_vel).cwiseProduct(v_enu) + b_vel;
-        for (int k = 0; k < 3; ++k) vel.v_enu_mps[k] += vel_sigma * rng_aid.Normal();
-        vel.sigma_mps = Eigen::Vector3d::Constant(vel_sigma);
-        ekf.Process(vel);
-      }
-    }
-    if (i % trn_every == 0) {
-      TrnFixMeasurement fix;
-      fix.sensor = "nav_camera";
-      fix.t = t;
-      fix.valid = true;
-      fix.p_BS_B = Eigen::Vector3d(0.5, 0.0, 1.0);
-      fix.R_MS = R_MB;
-      fix.p_MS_M = p + R_MB * fix.p_BS_B;
-      for (int k = 0; k < 3; ++k) fix.p_MS_M[k] += sc.trn_sigma_m * rng_aid.Normal();
-      for (const auto& [from, to] : sc.trn_outliers) {
-        if (ts >= from && ts <= to) fix.p_MS_M += R_ME * Eigen::Vector3d(500.0, 0.0, 0.0);
-      }
-      fix.cov_p_M = Eigen::Matrix3d::Identity() * (sc.trn_sigma_m * sc.trn_sigma_m);
-      ekf.Process(fix);
-    }
-  }
-  const NavEstimate e = ekf.CalcEstimate(steps * dt);
-  out.error << e.p_MB_M - p, e.v_MB_M - v;
-  out.covariance = e.covariance;
-  out.nees = out.error.dot(e.covariance.ldlt().solve(out.error));
-  out.updates = ekf.updates();
-  out.state = ekf.state();
-  return out;
-}
-
-// Mean NEES over seeds in the two-sided 99 % chi-square band.
-void ExpectConsistent(const Scenario& sc, int seeds) {
-  double sum = 0.0;
-  for (int s = 0; s < seeds; ++s) {
-    const Outcome o = Fly(sc, 100 + s);
-    sum += o.nees;
-  }
-  const double k = 6.0 * seeds;
-  const double lo = testing::ChiSquareQuantile(k, -testing::kZ99);
-  const double hi = testing::ChiSquareQuantile(k, testing::kZ99);
-  EXPECT_GT(sum, lo) << "mean NEES " << sum / seeds << " (covariance too large)";
-  EXPECT_LT(sum, hi) << "mean NEES " << sum / seeds << " (covariance too small)";
-}
-
+using navtest::ExpectConsistent;
+using navtest::Fly;
+using navtest::Outcome;
+using navtest::Scenario;
+using navtest::TestConfig;
+using navtest::ZeroGravity;
 TEST(NavEkf, StraightLineConvergesWithinCovariance) {
   const Scenario sc;
   const Outcome o = Fly(sc, 7);
@@ -263,46 +68,10 @@ TEST(NavEkf, Deterministic) {
   EXPECT_EQ(a.updates.size(), b.updates.size());
 }
 
-TEST(NavEkf, GatingRejectsTrnOutliers) {
-  Scenario sc;
-  sc.duration_s = 90.0;
-  sc.trn_outliers = {{35.0, 65.0}};  // three fixes 500 m off
-  const Outcome o = Fly(sc, 11);
-  int rejected = 0;
-  for (const NavUpdateRecord& u : o.updates) {
-    if (u.type != "trn") continue;
-    const bool outlier = u.t_s >= 35.0 && u.t_s <= 65.0;
-    EXPECT_EQ(u.accepted, !outlier) << u.t_s << " NIS " << u.nis;
-    if (outlier) {
-      ++rejected;
-      EXPECT_EQ(u.reason.rfind("gate: NIS", 0), 0u) << u.reason;
-    }
-  }
-  EXPECT_EQ(rejected, 3);
-  const Eigen::Matrix<double, 6, 1> sigma = o.covariance.diagonal().cwiseSqrt();
-  for (int k = 0; k < 6; ++k) EXPECT_LT(std::abs(o.error[k]), 4.0 * sigma[k]) << k;
-}
+TEST(NavEkf, GatingRejectsTrnOutliers) { navtest::ExpectGatingRejectsTrnOutliers(TestConfig()); }
 
 TEST(NavEkf, CovarianceGrowsDuringAltimeterDropout) {
-  Scenario sc;
-  sc.velocimeter = false;
-  sc.trn_period_s = 1000.0;  // no fixes: the altimeter alone holds the vertical
-  sc.duration_s = 60.0;
-  sc.altimeter_dropout = {20.0, 40.0};
-  const Outcome o = Fly(sc, 5);
-  double at_start = 0, at_end = 0, after = 0;
-  for (size_t i = 0; i < o.sigma_alt_t.size(); ++i) {
-    if (std::abs(o.sigma_alt_t[i] - 20.0) < 1e-6) at_start = o.sigma_alt[i];
-    if (std::abs(o.sigma_alt_t[i] - 40.0) < 1e-6) at_end = o.sigma_alt[i];
-    if (std::abs(o.sigma_alt_t[i] - 45.0) < 1e-6) after = o.sigma_alt[i];
-  }
-  EXPECT_GT(at_end, 1.1 * at_start) << at_start << " -> " << at_end;
-  EXPECT_LT(after, at_end);
-  long invalid = 0;
-  for (const NavUpdateRecord& u : o.updates) invalid += u.type == "altimeter" && u.dim == 0;
-  EXPECT_EQ(invalid, 41);  // 20 s at 2 Hz, both ends included
-  const Eigen::Matrix<double, 6, 1> sigma = o.covariance.diagonal().cwiseSqrt();
-  for (int k = 0; k < 6; ++k) EXPECT_LT(std::abs(o.error[k]), 4.0 * sigma[k]) << k;
+  navtest::ExpectCovarianceGrowsDuringAltimeterDropout(TestConfig());
 }
 
 TEST(NavEkf, RangeToMapOnAPlane) {

@@ -1,13 +1,15 @@
-// The closed loop: data/scenarios/closed_loop_lsam.yaml flown on the
-// navigation filter through `trnsim run`: it lands, the estimate stays within
-// its covariance, and the run writes nav/estimate.csv, nav/updates.csv and
-// the summary's nav block.
+// The closed loop: data/scenarios/closed_loop_lsam.yaml (EKF) and
+// closed_loop_lsam_smoother.yaml (sliding-window smoother) flown on the
+// navigation filter through `trnsim run`: each lands, the estimate stays
+// within its covariance, and the run writes nav/estimate.csv,
+// nav/updates.csv and the summary's nav block.
 
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
 
 #include <fstream>
+#include <ostream>
 #include <string>
 
 #include "core/output.h"
@@ -18,10 +20,19 @@ namespace {
 
 namespace fs = std::filesystem;
 
-TEST(ClosedLoop, LsamLandsOnTheFilter) {
-  const fs::path dir = testing::MakeTempDir("closed_loop");
+struct Estimator {
+  const char* scenario;
+  const char* name;
+};
+
+void PrintTo(const Estimator& e, std::ostream* os) { *os << e.name; }
+
+class ClosedLoop : public ::testing::TestWithParam<Estimator> {};
+
+TEST_P(ClosedLoop, LsamLandsOnTheFilter) {
+  const fs::path dir = testing::MakeTempDir(std::string("closed_loop_") + GetParam().name);
   const std::string scenario =
-      (testing::SourceDir() / "data/scenarios/closed_loop_lsam.yaml").string();
+      (testing::SourceDir() / "data/scenarios" / GetParam().scenario).string();
   const auto r =
       testing::RunCli("run " + scenario + " --out " + dir.string() + " --no-plots --progress-s 0");
   ASSERT_EQ(r.exit_code, 0) << r.output;
@@ -30,7 +41,12 @@ TEST(ClosedLoop, LsamLandsOnTheFilter) {
   ASSERT_TRUE(s.contains("nav"));
   const nlohmann::json& nav = s["nav"];
   EXPECT_EQ(nav["mode"], "filter");
-  EXPECT_EQ(nav["estimator"], "ekf");
+  EXPECT_EQ(nav["estimator"], GetParam().name);
+  if (std::string(GetParam().name) == "smoother") {
+    // A solve at every keyframe with a measurement, the window kept at 20.
+    EXPECT_GT(nav["smoother"]["solves"].get<long>(), 500);
+    EXPECT_GT(nav["smoother"]["marginalized"].get<long>(), 500);
+  }
   // The altimeter and velocimeter hold the estimate near the ground.
   EXPECT_LT(nav["touchdown_position_error_m"].get<double>(), 50.0);
   EXPECT_LT(nav["touchdown_velocity_error_mps"].get<double>(), 0.3);
@@ -56,16 +72,17 @@ TEST(ClosedLoop, LsamLandsOnTheFilter) {
   EXPECT_GT(rows, 150);
   // The resolved configuration replays the filter's settings.
   const std::string resolved = ReadTextFile(dir / "config.resolved.yaml");
-  EXPECT_NE(resolved.find("nav: {mode: filter, estimator: ekf"), std::string::npos);
+  EXPECT_NE(resolved.find(std::string("nav: {mode: filter, estimator: ") + GetParam().name),
+            std::string::npos);
 }
 
 // Faults in the closed loop: an altimeter dropout in the braking phase and a
 // velocimeter bias jump near the ground. The filter does not diverge (the
 // run lands), the dropout shows as invalid altimeter samples, and the jumped
 // velocimeter is refused by the gate rather than absorbed.
-TEST(ClosedLoop, LsamLandsThroughSensorFaults) {
-  const fs::path dir = testing::MakeTempDir("closed_loop_faults");
-  std::string text = ReadTextFile(testing::SourceDir() / "data/scenarios/closed_loop_lsam.yaml");
+TEST_P(ClosedLoop, LsamLandsThroughSensorFaults) {
+  const fs::path dir = testing::MakeTempDir(std::string("closed_loop_faults_") + GetParam().name);
+  std::string text = ReadTextFile(testing::SourceDir() / "data/scenarios" / GetParam().scenario);
   const std::string rel = "../vehicles/lsam.yaml";
   text.replace(text.find(rel), rel.size(),
                (testing::SourceDir() / "data/vehicles/lsam.yaml").string());
@@ -112,6 +129,13 @@ TEST(ClosedLoop, LsamLandsThroughSensorFaults) {
   EXPECT_NE(ReadTextFile(dir / "out" / "config.resolved.yaml").find("faults: {altimeter_dropout"),
             std::string::npos);
 }
+
+INSTANTIATE_TEST_SUITE_P(Estimators, ClosedLoop,
+                         ::testing::Values(Estimator{"closed_loop_lsam.yaml", "ekf"},
+                                           Estimator{"closed_loop_lsam_smoother.yaml", "smoother"}),
+                         [](const ::testing::TestParamInfo<Estimator>& i) {
+                           return std::string(i.param.name);
+                         });
 
 }  // namespace
 }  // namespace trnsim

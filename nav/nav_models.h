@@ -1,0 +1,60 @@
+#pragma once
+// The measurement models both estimators share (nav/ekf.h, nav/smoother.h),
+// on the 17-component state of nav/nav_filter.h: each linearises one
+// measurement at a state, giving the innovation y = z - h(x), its Jacobian H
+// and its noise covariance R (the models themselves: nav/nav_filter.h).
+
+#include <Eigen/Core>
+
+#include <string>
+
+#include "core/measurement.h"
+#include "env/terrain.h"
+#include "nav/nav_filter.h"
+
+namespace trnsim::navmodel {
+
+inline constexpr int kN = 17;
+enum Index : int { kP = 0, kV = 3, kBa = 6, kBalt = 9, kSalt = 10, kBvel = 11, kSvel = 14 };
+using StateVector = Eigen::Matrix<double, kN, 1>;
+using StateMatrix = Eigen::Matrix<double, kN, kN>;
+
+/// A linearised measurement; `why` is non-empty when there is none (the
+/// record's reason), in which case the rest is unset.
+template <int M>
+struct Linearization {
+  std::string why;
+  Eigen::Matrix<double, M, 1> y = Eigen::Matrix<double, M, 1>::Zero();
+  Eigen::Matrix<double, M, kN> H = Eigen::Matrix<double, M, kN>::Zero();
+  Eigen::Matrix<double, M, M> R = Eigen::Matrix<double, M, M>::Zero();
+};
+
+/// Slant range from p_MB_M along the unit direction dir_M to `map`, and the
+/// outward normal in M of the map's plane there, fitted over +-baseline_e_m
+/// East and +-baseline_n_m North (at least the map's post spacing) by least
+/// squares through the 3 x 3 grid of heights at 0 and +-baseline. With
+/// `roughness_m`, also the RMS of the fit's residuals: the terrain the plane
+/// does not describe. Returns an empty string on success, else why there is
+/// no range.
+std::string CalcRangeToMap(const TerrainSource& map, const Eigen::Vector3d& p_MB_M,
+                           const Eigen::Vector3d& dir_M, double baseline_e_m, double baseline_n_m,
+                           double* range_m, Eigen::Vector3d* normal_M,
+                           double* roughness_m = nullptr);
+
+/// The altimeter's slant range at the state x with position covariance P_pos
+/// (the plane is fitted over its horizontal 1-sigmas); `dt_since_last_s` is
+/// the time since the previous altimeter update (0 for the first), which sets
+/// how often the residual terrain error repeats.
+Linearization<1> LinearizeAltimeter(const NavFilterConfig& config, const TerrainSource& map,
+                                    const StateVector& x, const Eigen::Matrix3d& P_pos,
+                                    double dt_since_last_s, const AltimeterMeasurement& m);
+
+/// The velocimeter's ENU velocity at the state x.
+Linearization<3> LinearizeVelocimeter(const StateVector& x, const VelocimeterMeasurement& m);
+
+/// A TRN fix of the camera position, as the vehicle position through the
+/// lever arm on the attitude R_MB.
+Linearization<3> LinearizeTrnFix(const StateVector& x, const Eigen::Matrix3d& R_MB,
+                                 const TrnFixMeasurement& m);
+
+}  // namespace trnsim::navmodel
