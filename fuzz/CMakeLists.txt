@@ -42,7 +42,7 @@ set(TRNSIM_FUZZ_SOURCES
   render/photometry.cpp render/gl_renderer.cpp render/scene_renderer.cpp render/image_io.cpp
   render/raycast_renderer.cpp render/terrain_mesh.cpp
   guidance/descent_guidance.cpp guidance/phase.cpp
-  nav/nav_source.cpp nav/nav_filter.cpp nav/ekf.cpp
+  nav/nav_source.cpp nav/nav_filter.cpp
   hda/hda_config.cpp
   sim/scenario.cpp sim/vehicle.cpp sim/targeter.cpp sim/dispersion.cpp sim/flight.cpp
   sim/flight_software.cpp sim/integrator.cpp sim/scheduler.cpp sim/faults.cpp

@@ -7,8 +7,6 @@
 #include <cmath>
 
 #include "core/output.h"
-#include "nav/ekf.h"
-#include "nav/smoother.h"
 
 namespace trnsim {
 
@@ -145,15 +143,6 @@ std::map<std::string, NavUpdateCounts> NavFilter::CountUpdates() const {
     }
   }
   return counts;
-}
-
-std::unique_ptr<NavFilter> MakeNavFilter(const NavFilterConfig& config,
-                                         const GravityModel& onboard_gravity,
-                                         const TerrainSource& onboard_map) {
-  if (config.estimator == NavEstimator::kSmoother) {
-    return std::make_unique<Smoother>(config, onboard_gravity, onboard_map);
-  }
-  return std::make_unique<Ekf>(config, onboard_gravity, onboard_map);
 }
 
 double CalcChiSquareQuantile(int dof, double probability) {
