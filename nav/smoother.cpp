@@ -344,6 +344,7 @@ struct Smoother::Impl {
   std::unique_ptr<PriorFactor> prior;
   ceres::ResidualBlockId prior_id = nullptr;
   Calibration cal;
+  // Declared after the factors it points to, so destroyed before them.
   std::unique_ptr<ceres::Problem> problem;
   bool dirty = false;  // measurements since the last solve
 
@@ -378,7 +379,6 @@ struct Smoother::Impl {
     prior_sigma(nm::kBvel, 3, config.velocimeter_bias_sigma_mps);
     prior_sigma(nm::kSvel, 3, config.velocimeter_scale_sigma);
   }
-  ~Impl() { problem.reset(); }
 
   bool ImuRunning(double t) const { return imu_dt > 0.0 && t - imu_t <= 2.5 * imu_dt; }
   Keyframe& newest() { return *window.back(); }
@@ -392,8 +392,7 @@ struct Smoother::Impl {
   }
 
   // A window of one keyframe at t with the head's state and covariance as
-  // its prior (the biases' correlations with position and velocity dropped
-  // when `reset_pv`).
+  // its prior.
   void StartWindow(double t) {
     problem = NewProblem();
     motion.clear();
@@ -704,11 +703,12 @@ struct Smoother::Impl {
   }
 
   // Gate, head update and factor for one linearised measurement. `lin` is at
-  // the head (t == head_t) or at the past state (xs, Ps) of keyframe `index`.
+  // the state xs with covariance Ps: the head's (t == head_t) or keyframe
+  // `index`'s prediction to a past time.
   template <int M>
   void Fuse(const char* type, const MeasurementHeader& h, const nm::Linearization<M>& lin,
-            const nm::StateMatrix& Ps, bool at_head, size_t index, const Mat9& Phi_t,
-            const Mat9& Q_t, const AltimeterInputs* alt,
+            const nm::StateVector& xs, const nm::StateMatrix& Ps, bool at_head, size_t index,
+            const Mat9& Phi_t, const Mat9& Q_t, const AltimeterInputs* alt,
             const std::function<nm::Linearization<M>(const nm::StateVector&)>& relin) {
     NavUpdateRecord r;
     r.t_s = h.t.seconds();
@@ -740,25 +740,22 @@ struct Smoother::Impl {
       a.t = h.t.seconds();
       a.factor = std::make_unique<MeasurementFactor>(k, cal, M);
       nm::Linearization<M> at_k = lin;
+      nm::StateVector xs_k = xs;
       Mat9 Phi = Phi_t, Q = Q_t;
       if (at_head) {
         // Linearise again at the keyframe's prediction (the head carries the
         // updates since the keyframe, which the factor must not count twice).
         const std::vector<Chunk> chunks =
             Preintegrate(k.spans, k.t, std::max(a.t, k.t), config.gravity_noise_mps2);
-        const Vec9 xt = kin.Carry(k.x(), chunks, &Phi, &Q);
-        nm::StateVector xs;
-        xs << xt, cal.x();
-        at_k = relin(xs);
+        xs_k << kin.Carry(k.x(), chunks, &Phi, &Q), cal.x();
+        at_k = relin(xs_k);
         if (!at_k.why.empty()) at_k = lin;
       }
       a.factor->Set(at_k.y, at_k.H, Phi, Q, at_k.R, k.x(), cal.x());
       if (alt != nullptr) {
         a.altimeter = true;
         a.alt = *alt;
-        const std::vector<Chunk> chunks =
-            Preintegrate(k.spans, k.t, std::max(a.t, k.t), config.gravity_noise_mps2);
-        a.alt.p_lin = kin.Carry(k.x(), chunks).head<3>();
+        a.alt.p_lin = xs_k.head<3>();
       }
       a.id = problem->AddResidualBlock(a.factor.get(), &huber, window[index]->delta, cal.delta);
       attached[index].push_back(std::move(a));
@@ -823,7 +820,7 @@ struct Smoother::Impl {
     const Eigen::Matrix3d R_ME = E.CalcRotationEnu(g.lat_rad, g.lon_rad);
     const Eigen::Matrix3d P_enu = R_ME.transpose() * P_pos * R_ME;
     in.baseline_m = std::sqrt(std::max(std::min(P_enu(0, 0), P_enu(1, 1)), 0.0));
-    Fuse<1>("altimeter", m, lin, pl.Ps, pl.at_head, pl.index, pl.Phi, pl.Q, &in,
+    Fuse<1>("altimeter", m, lin, pl.xs, pl.Ps, pl.at_head, pl.index, pl.Phi, pl.Q, &in,
             [&](const nm::StateVector& xs) {
               return nm::LinearizeAltimeter(config, map, xs, P_pos, dt_alt, m);
             });
@@ -840,8 +837,8 @@ struct Smoother::Impl {
       RecordInvalid("velocimeter", m, "older than the smoother's window", 3);
       return;
     }
-    Fuse<3>("velocimeter", m, nm::LinearizeVelocimeter(pl.xs, m), pl.Ps, pl.at_head, pl.index,
-            pl.Phi, pl.Q, nullptr,
+    Fuse<3>("velocimeter", m, nm::LinearizeVelocimeter(pl.xs, m), pl.xs, pl.Ps, pl.at_head,
+            pl.index, pl.Phi, pl.Q, nullptr,
             [&](const nm::StateVector& xs) { return nm::LinearizeVelocimeter(xs, m); });
   }
 
@@ -860,8 +857,8 @@ struct Smoother::Impl {
       RecordInvalid("trn", m, "older than the smoother's window", 3);
       return;
     }
-    Fuse<3>("trn", m, nm::LinearizeTrnFix(pl.xs, R_MB, m), pl.Ps, pl.at_head, pl.index, pl.Phi,
-            pl.Q, nullptr,
+    Fuse<3>("trn", m, nm::LinearizeTrnFix(pl.xs, R_MB, m), pl.xs, pl.Ps, pl.at_head, pl.index,
+            pl.Phi, pl.Q, nullptr,
             [&](const nm::StateVector& xs) { return nm::LinearizeTrnFix(xs, R_MB, m); });
   }
 };
