@@ -20,7 +20,7 @@ trnsim_add_bench(sensors SOURCES sensors_bench.cpp LIBS trnsim::sensors)
 # --- lidar benchmarks ---
 trnsim_add_bench(lidar SOURCES lidar_bench.cpp LIBS trnsim::sensors embree)
 # --- camera benchmarks ---
-trnsim_add_bench(camera SOURCES camera_bench.cpp LIBS trnsim::render)
+trnsim_add_bench(camera SOURCES camera_bench.cpp LIBS trnsim::render embree)
 # --- imu benchmarks ---
 trnsim_add_bench(imu SOURCES imu_bench.cpp LIBS trnsim::sensors)
 # --- nav benchmarks ---

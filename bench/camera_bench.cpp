@@ -5,8 +5,10 @@
 // shaders), the ray-cast renderer (Embree packets, tiles per thread) of the
 // same pose at 1 and 2 threads and with 4 samples per pixel, and a baseline
 // ray-cast loop casting one ray at a time (CastRay per primary and per shadow
-// ray, rows split over 2 threads). Counters: cpu_ms is the process CPU time
-// per frame (all threads, getrusage), so ratios hold on a loaded machine.
+// ray, rows split over 2 threads), and the floor: bare Embree packets for the
+// frame's primary and shadow rays, with none of our code per ray. Counters:
+// cpu_ms is the process CPU time per frame (all threads, getrusage), so
+// ratios hold on a loaded machine.
 //
 // Terrain: an analytic 2 km x 2 km site (hills, 30 paraboloid craters) meshed
 // at 2 m posts (1M posts, 64-quad tiles), and an Embree scene of the same 2 m
@@ -25,6 +27,8 @@
 #include <memory>
 #include <thread>
 #include <vector>
+
+#include <embree3/rtcore.h>
 
 #include "core/frames.h"
 #include "render/embree_scene.h"
@@ -255,6 +259,120 @@ void BM_OneRayAtATime(benchmark::State& state) {
   state.counters["lit_fraction"] = static_cast<double>(img.CountLit()) / (view.width * view.height);
 }
 
+// The floor: bare Embree packets for the frame's rays, with none of our code
+// per ray. Primary rays of BM_RayCastFrame/1024 in the same 4 x 4 pixel
+// packets (32 px tiles), then the shadow rays of the pixels the sun faces (the
+// geometric normal, from Embree's float hit), timed separately. Arg: 0 primary
+// rays, 1 shadow rays; one thread.
+struct BareRays {
+  std::vector<float> ox, oy, oz, dx, dy, dz;
+  void Push(const Eigen::Vector3f& o, const Eigen::Vector3f& d) {
+    ox.push_back(o.x()), oy.push_back(o.y()), oz.push_back(o.z());
+    dx.push_back(d.x()), dy.push_back(d.y()), dz.push_back(d.z());
+  }
+  size_t size() const { return ox.size(); }
+};
+
+void LoadBare(const BareRays& b, size_t i0, size_t n, RTCRay16* r, int* valid) {
+  for (size_t k = 0; k < 16; ++k) {
+    valid[k] = k < n ? -1 : 0;
+    if (k >= n) continue;
+    const size_t i = i0 + k;
+    r->org_x[k] = b.ox[i], r->org_y[k] = b.oy[i], r->org_z[k] = b.oz[i];
+    r->dir_x[k] = b.dx[i], r->dir_y[k] = b.dy[i], r->dir_z[k] = b.dz[i];
+    r->tnear[k] = 0.0f;
+    r->tfar[k] = std::numeric_limits<float>::infinity();
+    r->time[k] = 0.0f;
+    r->mask[k] = 0xFFFFFFFFu;
+    r->id[k] = static_cast<unsigned>(k);
+    r->flags[k] = 0;
+  }
+}
+
+// Casts b's rays (intersect or occluded); returns hits (or occluded rays).
+size_t CastBare(RTCScene scene, const BareRays& b, bool occluded, std::vector<float>* tfar) {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  alignas(64) RTCRayHit16 rh;
+  alignas(64) int valid[16];
+  size_t count = 0;
+  tfar->resize(b.size());
+  for (size_t i0 = 0; i0 < b.size(); i0 += 16) {
+    const size_t n = std::min<size_t>(16, b.size() - i0);
+    LoadBare(b, i0, n, &rh.ray, valid);
+    if (occluded) {
+      rtcOccluded16(valid, scene, &ctx, &rh.ray);
+      for (size_t k = 0; k < n; ++k) count += rh.ray.tfar[k] < 0.0f ? 1 : 0;
+    } else {
+      for (size_t k = 0; k < 16; ++k) rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+      rtcIntersect16(valid, scene, &ctx, &rh);
+      for (size_t k = 0; k < n; ++k) count += rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+    }
+    for (size_t k = 0; k < n; ++k) (*tfar)[i0 + k] = rh.ray.tfar[k];
+  }
+  return count;
+}
+
+void BM_BareEmbreeFrameRays(benchmark::State& state) {
+  BenchScene& s = Scene();
+  const RenderView view = View(1024);
+  auto scene = static_cast<RTCScene>(s.embree->native_scene());
+  const Eigen::Vector3d o_G = view.X_MC.translation() - s.embree->p_MG_M();
+  BareRays primary;
+  for (int tv = 0; tv < view.height; tv += 32) {
+    for (int tu = 0; tu < view.width; tu += 32) {
+      for (int bv = tv; bv < tv + 32; bv += 4) {
+        for (int bu = tu; bu < tu + 32; bu += 4) {
+          for (int v = bv; v < bv + 4; ++v) {
+            for (int u = bu; u < bu + 4; ++u) {
+              primary.Push(o_G.cast<float>(),
+                           (view.X_MC.linear() * view.CalcRayDirection_C(u, v)).cast<float>());
+            }
+          }
+        }
+      }
+    }
+  }
+  // Shadow rays from the primary hits the sun faces.
+  std::vector<float> tfar;
+  BareRays shadow;
+  {
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    alignas(64) RTCRayHit16 rh;
+    alignas(64) int valid[16];
+    const Eigen::Vector3f sun = Light().to_sun_M.normalized().cast<float>();
+    for (size_t i0 = 0; i0 < primary.size(); i0 += 16) {
+      LoadBare(primary, i0, 16, &rh.ray, valid);
+      for (size_t k = 0; k < 16; ++k) rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+      rtcIntersect16(valid, scene, &ctx, &rh);
+      for (size_t k = 0; k < 16; ++k) {
+        if (rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) continue;
+        Eigen::Vector3f n(rh.hit.Ng_x[k], rh.hit.Ng_y[k], rh.hit.Ng_z[k]);
+        n.normalize();
+        const Eigen::Vector3f d(rh.ray.dir_x[k], rh.ray.dir_y[k], rh.ray.dir_z[k]);
+        if (n.dot(d) > 0) n = -n;
+        if (n.dot(sun) <= 0) continue;
+        const Eigen::Vector3f o(rh.ray.org_x[k], rh.ray.org_y[k], rh.ray.org_z[k]);
+        shadow.Push(o + rh.ray.tfar[k] * d + 0.02f * n, sun);
+      }
+    }
+  }
+  const bool occluded = state.range(0) != 0;
+  const BareRays& rays = occluded ? shadow : primary;
+  size_t count = 0;
+  for (auto _ : state) {
+    count = CastBare(scene, rays, occluded, &tfar);
+    benchmark::DoNotOptimize(tfar.data());
+  }
+  state.counters["rays"] = static_cast<double>(rays.size());
+  state.counters["hit_fraction"] = static_cast<double>(count) / rays.size();
+  state.counters["ns_per_ray"] =
+      benchmark::Counter(static_cast<double>(rays.size()) * state.iterations(),
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
 BENCHMARK(BM_GlFrameWithShadows)->Arg(1024)->Arg(512)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_BareEglDraw)
     ->Args({1024, 1})
@@ -272,6 +390,7 @@ BENCHMARK(BM_RayCastFrame)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 BENCHMARK(BM_OneRayAtATime)->Arg(1024)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_BareEmbreeFrameRays)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 }  // namespace trnsim

@@ -81,6 +81,9 @@ Eigen::Matrix3d CalcRotationIM(double t_s) {
 Eigen::Vector3d MoonAngularVelocity() { return {0.0, 0.0, MoonConstants::kRotationRate_radps}; }
 
 double WrapLongitude(double lon) {
+  // remainder() returns x itself for |x| < pi (exactly); skipping the call
+  // there is a fast path with the same bits.
+  if (lon > -kPi && lon < kPi) return lon;
   double w = std::remainder(lon, 2.0 * kPi);  // in [-pi, pi]
   if (w <= -kPi) w += 2.0 * kPi;
   return w;

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <mutex>
 #include <span>
 #include <stdexcept>
@@ -83,9 +84,6 @@ struct Layer {
   std::vector<double> cos_lat, sin_lat, n_lat;
   std::vector<double> cos_lon, sin_lon;
   std::vector<uint8_t> hole;  // (rows-1) * (cols-1)
-  // Unit outward post normals for shading (rows * cols, NaN next to a hole),
-  // computed on the first request (Impl::EnsurePostNormals).
-  std::vector<Eigen::Vector3f> post_normal;
   bool geodetic_patch = false;
   bool wraps = false;  // columns span 360 deg (first and last columns coincide)
   LayerBox box{};
@@ -107,6 +105,15 @@ struct Tile {
   std::vector<LayerBox> finer;  // finer layers' boxes overlapping this tile
   bool has_holes = false;
   const Layer* layer_ptr = nullptr;
+};
+
+// Unit outward normals of a tile's posts for shading (nr * nc, NaN next to a
+// hole), computed on the first shading request that hits the tile: a frame
+// touches only the tiles it sees. `ready` makes the fast path one acquire load.
+struct TileNormals {
+  std::atomic<bool> ready{false};
+  std::mutex mutex;
+  std::vector<Eigen::Vector3f> normals;
 };
 
 // Intersection filter: rejects hits in hole cells and coarse hits inside a
@@ -343,15 +350,15 @@ struct EmbreeScene::Impl {
   EmbreeSceneConfig config;
   std::vector<SceneLayer> specs;
   std::vector<Layer> layers;
-  std::vector<Tile> tiles;  // index = geomID
+  std::vector<Tile> tiles;                      // index = geomID
+  std::unique_ptr<TileNormals[]> tile_normals;  // one per tile
+  const Eigen::Vector3f* EnsureTileNormals(unsigned geom) const;
   Eigen::Vector3d p_MG_M = Eigen::Vector3d::Zero();
   RTCDevice device = nullptr;
   RTCScene scene = nullptr;
   EmbreeSceneStats stats;
   std::atomic<int64_t> mem[2] = {0, 0};
   double e2 = Ellipsoid::Moon().e2();
-  std::once_flag post_normals_once;
-  void EnsurePostNormals();
 
   ~Impl() {
     if (scene) rtcReleaseScene(scene);
@@ -513,28 +520,52 @@ void EmbreeScene::Impl::Build(std::vector<std::vector<double>> heights) {
     }
     fill[k] = sum / static_cast<double>(n);
   }
+  // Geometries and their buffers in tile order (geomID = tile index), the
+  // vertices filled over the cores (each tile's from its own posts), then each
+  // geometry committed and attached in order.
+  tile_normals = std::make_unique<TileNormals[]>(tiles.size());
+  std::vector<RTCGeometry> geoms(tiles.size());
+  std::vector<float*> vertices(tiles.size());
   for (size_t i = 0; i < tiles.size(); ++i) {
-    Tile& t = tiles[i];
-    const Layer& L = layers[t.layer];
-    RTCGeometry geom = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_GRID);
-    auto* vtx = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0,
-                                                            RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-                                                            static_cast<size_t>(t.nr) * t.nc));
-    for (int r = 0; r < t.nr; ++r) {
-      for (int c = 0; c < t.nc; ++c) {
-        const int R = t.r0 + r, C = t.c0 + c;
-        const double hh = L.h[L.idx(R, C)];
-        const double hv = std::isfinite(hh) ? hh : fill[t.layer];
-        const double nh = L.n_lat[R] + hv;
-        const Eigen::Vector3d p(nh * L.cos_lat[R] * L.cos_lon[C], nh * L.cos_lat[R] * L.sin_lon[C],
-                                (L.n_lat[R] * (1.0 - e2) + hv) * L.sin_lat[R]);
-        const Eigen::Vector3d q = p - p_MG_M;  // double, then float
-        float* out = vtx + 3 * (static_cast<size_t>(r) * t.nc + c);
-        out[0] = static_cast<float>(q.x());
-        out[1] = static_cast<float>(q.y());
-        out[2] = static_cast<float>(q.z());
+    const Tile& t = tiles[i];
+    geoms[i] = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_GRID);
+    vertices[i] = static_cast<float*>(rtcSetNewGeometryBuffer(geoms[i], RTC_BUFFER_TYPE_VERTEX, 0,
+                                                              RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+                                                              static_cast<size_t>(t.nr) * t.nc));
+  }
+  std::atomic<size_t> next_tile{0};
+  auto fill_tiles = [&] {
+    for (size_t i = next_tile++; i < tiles.size(); i = next_tile++) {
+      const Tile& t = tiles[i];
+      const Layer& L = layers[t.layer];
+      for (int r = 0; r < t.nr; ++r) {
+        for (int c = 0; c < t.nc; ++c) {
+          const int R = t.r0 + r, C = t.c0 + c;
+          const double hh = L.h[L.idx(R, C)];
+          const double hv = std::isfinite(hh) ? hh : fill[t.layer];
+          const double nh = L.n_lat[R] + hv;
+          const Eigen::Vector3d p(nh * L.cos_lat[R] * L.cos_lon[C],
+                                  nh * L.cos_lat[R] * L.sin_lon[C],
+                                  (L.n_lat[R] * (1.0 - e2) + hv) * L.sin_lat[R]);
+          const Eigen::Vector3d q = p - p_MG_M;  // double, then float
+          float* out = vertices[i] + 3 * (static_cast<size_t>(r) * t.nc + c);
+          out[0] = static_cast<float>(q.x());
+          out[1] = static_cast<float>(q.y());
+          out[2] = static_cast<float>(q.z());
+        }
       }
     }
+  };
+  {
+    std::vector<std::thread> pool;
+    const int nthreads = std::min<int>(CalcAvailableThreads(), static_cast<int>(tiles.size()));
+    for (int i = 1; i < nthreads; ++i) pool.emplace_back(fill_tiles);
+    fill_tiles();
+    for (std::thread& th : pool) th.join();
+  }
+  for (size_t i = 0; i < tiles.size(); ++i) {
+    Tile& t = tiles[i];
+    RTCGeometry geom = geoms[i];
     auto* grid = static_cast<RTCGrid*>(rtcSetNewGeometryBuffer(
         geom, RTC_BUFFER_TYPE_GRID, 0, RTC_FORMAT_GRID, sizeof(RTCGrid), 1));
     grid->startVertexID = 0;
@@ -796,40 +827,45 @@ bool LoadPacketRay(const Ray& ray, const Eigen::Vector3d& p_MG_M, size_t k, RTCR
 
 }  // namespace
 
-void EmbreeScene::Impl::EnsurePostNormals() {
-  std::call_once(post_normals_once, [this] {
-    for (Layer& L : layers) {
-      L.post_normal.resize(static_cast<size_t>(L.rows) * L.cols);
-      // Central differences (one-sided at the layer's edges), turned outward.
-      for (int r = 0; r < L.rows; ++r) {
-        const int r0 = std::max(r - 1, 0), r1 = std::min(r + 1, L.rows - 1);
-        for (int c = 0; c < L.cols; ++c) {
-          const int c0 = std::max(c - 1, 0), c1 = std::min(c + 1, L.cols - 1);
-          const Eigen::Vector3d ex = L.Vertex(r, c1, e2) - L.Vertex(r, c0, e2);
-          const Eigen::Vector3d ey = L.Vertex(r1, c, e2) - L.Vertex(r0, c, e2);
-          Eigen::Vector3d n = ex.cross(ey).normalized();
-          if (n.dot(L.Vertex(r, c, e2)) < 0) n = -n;
-          L.post_normal[L.idx(r, c)] = n.cast<float>();
-        }
-      }
+const Eigen::Vector3f* EmbreeScene::Impl::EnsureTileNormals(unsigned geom) const {
+  TileNormals& tn = tile_normals[geom];
+  if (tn.ready.load(std::memory_order_acquire)) return tn.normals.data();
+  const std::lock_guard<std::mutex> lock(tn.mutex);
+  if (tn.ready.load(std::memory_order_relaxed)) return tn.normals.data();
+  const Tile& t = tiles[geom];
+  const Layer& L = *t.layer_ptr;
+  tn.normals.resize(static_cast<size_t>(t.nr) * t.nc);
+  // Central differences (one-sided at the layer's edges), turned outward.
+  for (int r = t.r0; r < t.r0 + t.nr; ++r) {
+    const int ra = std::max(r - 1, 0), rb = std::min(r + 1, L.rows - 1);
+    for (int c = t.c0; c < t.c0 + t.nc; ++c) {
+      const int ca = std::max(c - 1, 0), cb = std::min(c + 1, L.cols - 1);
+      const Eigen::Vector3d ex = L.Vertex(r, cb, e2) - L.Vertex(r, ca, e2);
+      const Eigen::Vector3d ey = L.Vertex(rb, c, e2) - L.Vertex(ra, c, e2);
+      Eigen::Vector3d n = ex.cross(ey).normalized();
+      if (n.dot(L.Vertex(r, c, e2)) < 0) n = -n;
+      tn.normals[static_cast<size_t>(r - t.r0) * t.nc + (c - t.c0)] = n.cast<float>();
     }
-  });
+  }
+  tn.ready.store(true, std::memory_order_release);
+  return tn.normals.data();
 }
 
 Eigen::Vector3d EmbreeScene::Impl::CalcShadingNormal(unsigned geom, float u, float v) const {
+  // Single precision: the normals are stored as floats, and u, v are Embree's.
   const Tile& t = tiles[geom];
-  const Layer& L = layers[t.layer];
-  const double cc = t.c0 + static_cast<double>(u) * (t.nc - 1);
-  const double rr = t.r0 + static_cast<double>(v) * (t.nr - 1);
-  const int c = std::clamp(static_cast<int>(cc), 0, L.cols - 2);
-  const int r = std::clamp(static_cast<int>(rr), 0, L.rows - 2);
-  const float fu = static_cast<float>(std::clamp(cc - c, 0.0, 1.0));
-  const float fv = static_cast<float>(std::clamp(rr - r, 0.0, 1.0));
-  const Eigen::Vector3f* n0 = &L.post_normal[L.idx(r, c)];
-  const Eigen::Vector3f* n1 = n0 + L.cols;
+  const Eigen::Vector3f* normals = EnsureTileNormals(geom);
+  const float cc = u * static_cast<float>(t.nc - 1);
+  const float rr = v * static_cast<float>(t.nr - 1);
+  const int c = std::clamp(static_cast<int>(cc), 0, t.nc - 2);
+  const int r = std::clamp(static_cast<int>(rr), 0, t.nr - 2);
+  const float fu = std::clamp(cc - static_cast<float>(c), 0.0f, 1.0f);
+  const float fv = std::clamp(rr - static_cast<float>(r), 0.0f, 1.0f);
+  const Eigen::Vector3f* n0 = normals + static_cast<size_t>(r) * t.nc + c;
+  const Eigen::Vector3f* n1 = n0 + t.nc;
   const Eigen::Vector3f n =
       (1 - fv) * ((1 - fu) * n0[0] + fu * n0[1]) + fv * ((1 - fu) * n1[0] + fu * n1[1]);
-  return n.normalized().cast<double>();  // NaN next to a hole (a post without height)
+  return (n * (1.0f / std::sqrt(n.squaredNorm()))).cast<double>();  // NaN next to a hole
 }
 
 void EmbreeScene::Impl::CastRange(std::span<const Ray> rays, std::span<RayHit> hits,
@@ -845,24 +881,27 @@ void EmbreeScene::Impl::CastRange(std::span<const Ray> rays, std::span<RayHit> h
     const size_t n = std::min<size_t>(16, end - i0);
     for (size_t k = 0; k < 16; ++k) {
       valid[k] = 0;
-      if (k >= n) continue;
-      hits[i0 + k] = RayHit{};
-      if (!LoadPacketRay(rays[i0 + k], p_MG_M, k, &rh.ray, &dirs[k])) continue;
-      valid[k] = -1;
       rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+      if (k >= n || !LoadPacketRay(rays[i0 + k], p_MG_M, k, &rh.ray, &dirs[k])) continue;
+      valid[k] = -1;
       rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
     }
     rtcIntersect16(valid, scene, &ctx, &rh);
     for (size_t k = 0; k < n; ++k) {
-      if (valid[k] == 0 || rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) continue;
-      const Ray& ray = rays[i0 + k];
       RayHit& out = hits[i0 + k];
+      if (rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) {
+        out = RayHit{};
+        continue;
+      }
+      const Ray& ray = rays[i0 + k];
       Refine(ray, dirs[k], rh.hit.geomID[k], rh.hit.u[k], rh.hit.v[k], rh.ray.tfar[k],
              Eigen::Vector3f(rh.hit.Ng_x[k], rh.hit.Ng_y[k], rh.hit.Ng_z[k]), &out);
       if (out.range_m > ray.max_range_m) {
         out = RayHit{};
-      } else if (detail == NormalDetail::kShading) {
-        out.shading_normal_M = CalcShadingNormal(rh.hit.geomID[k], rh.hit.u[k], rh.hit.v[k]);
+      } else {
+        out.shading_normal_M = detail == NormalDetail::kShading
+                                   ? CalcShadingNormal(rh.hit.geomID[k], rh.hit.u[k], rh.hit.v[k])
+                                   : Eigen::Vector3d::Constant(kNaN);
       }
     }
   }
@@ -1022,7 +1061,6 @@ void EmbreeScene::CastRays(const std::vector<Ray>& rays, std::vector<RayHit>* hi
 void EmbreeScene::CastRayBatch(std::span<const Ray> rays, std::span<RayHit> hits,
                                NormalDetail detail) const {
   TRNSIM_DEMAND(hits.size() == rays.size());
-  if (detail == NormalDetail::kShading) impl_->EnsurePostNormals();
   impl_->CastRange(rays, hits, detail);
 }
 

@@ -152,8 +152,9 @@ class EmbreeScene : public RayCaster {
   /// Packets of 16 (rtcIntersect16) on the calling thread. kShading: the
   /// shading normal is the bilinear interpolation, at Embree's hit in the cell,
   /// of the four corner posts' normals (central differences of the posts);
-  /// NaN next to a hole. The post normals (12 bytes a post) are computed on
-  /// the first kShading call.
+  /// NaN next to a hole. A tile's post normals (12 bytes a post) are computed
+  /// when a kShading ray first hits the tile, so a frame pays for the tiles it
+  /// sees only; any thread, any order gives the same normals.
   void CastRayBatch(std::span<const Ray> rays, std::span<RayHit> hits,
                     NormalDetail detail) const override;
   /// Packets of 16 (rtcOccluded16) on the calling thread: any hit within

@@ -112,16 +112,27 @@ double CalcNormalizedReflectance(const PhotometryConfig& config, double mu0, dou
   return CalcReflectance(config, mu0, mu, phase_rad) / CalcStandardReflectance(config);
 }
 
-double CalcRadianceFactor(const PhotometryConfig& config, double albedo,
-                          const Eigen::Vector3d& normal, const Eigen::Vector3d& to_sun,
-                          const Eigen::Vector3d& to_viewer, double visibility) {
+RadianceModel::RadianceModel(const PhotometryConfig& config)
+    : config_(config), standard_(CalcStandardReflectance(config)) {}
+
+double RadianceModel::CalcRadianceFactor(double albedo, const Eigen::Vector3d& normal,
+                                         const Eigen::Vector3d& to_sun,
+                                         const Eigen::Vector3d& to_viewer,
+                                         double visibility) const {
   const double mu0 = normal.dot(to_sun);
   const double mu = normal.dot(to_viewer);
   const double cos_g = std::clamp(to_sun.dot(to_viewer), -1.0, 1.0);
   const double direct =
-      visibility > 0.0 ? visibility * CalcNormalizedReflectance(config, mu0, mu, std::acos(cos_g))
-                       : 0.0;
-  return albedo * (direct + config.ambient);
+      visibility > 0.0
+          ? visibility * (CalcReflectance(config_, mu0, mu, std::acos(cos_g)) / standard_)
+          : 0.0;
+  return albedo * (direct + config_.ambient);
+}
+
+double CalcRadianceFactor(const PhotometryConfig& config, double albedo,
+                          const Eigen::Vector3d& normal, const Eigen::Vector3d& to_sun,
+                          const Eigen::Vector3d& to_viewer, double visibility) {
+  return RadianceModel(config).CalcRadianceFactor(albedo, normal, to_sun, to_viewer, visibility);
 }
 
 std::string PhotometryGlsl() {

@@ -89,6 +89,20 @@ double CalcRadianceFactor(const PhotometryConfig& config, double albedo,
                           const Eigen::Vector3d& normal, const Eigen::Vector3d& to_sun,
                           const Eigen::Vector3d& to_viewer, double visibility);
 
+/// CalcRadianceFactor with the standard reflectance computed once, for
+/// per-pixel use; the same numbers, bit for bit.
+class RadianceModel {
+ public:
+  explicit RadianceModel(const PhotometryConfig& config);
+  double CalcRadianceFactor(double albedo, const Eigen::Vector3d& normal,
+                            const Eigen::Vector3d& to_sun, const Eigen::Vector3d& to_viewer,
+                            double visibility) const;
+
+ private:
+  PhotometryConfig config_;
+  double standard_;
+};
+
 /// GLSL (core 4.5 / ES 3.2 compatible) text defining
 ///   float trnsimReflectance(int model, float mu0, float mu, float cos_g, vec4 hapke)
 /// with hapke = (w, B0, h, b), mirroring CalcReflectance; the model ids are the

@@ -107,6 +107,7 @@ RenderedImage RayCastRenderer::Render(const RenderView& view, const RenderLighti
   const Eigen::Vector3d p_MC_M = view.X_MC.translation();
   const Eigen::Vector3d to_sun_M = lighting.to_sun_M.normalized();
   const PhotometryConfig& ph = lighting.photometry;
+  const RadianceModel radiance(ph);
   const bool use_albedo_map = albedo_ != nullptr && !albedo_->empty();
   const std::vector<PixelSample> samples = MakePixelSamples(config_.samples_per_pixel);
   const double shade_weight = 1.0 / config_.samples_per_pixel;
@@ -131,10 +132,9 @@ RenderedImage RayCastRenderer::Render(const RenderView& view, const RenderLighti
               const int u = u0 + bu + du, v = v0 + bv + dv;
               const Eigen::Vector3d d_C =
                   view.CalcRayDirection_C(u + samples[s].du, v + samples[s].dv);
-              Ray ray;
+              Ray& ray = b->rays.emplace_back();
               ray.origin_M = p_MC_M;
               ray.dir_M = R_MC * d_C;
-              b->rays.push_back(ray);
               b->pixel.push_back(static_cast<uint32_t>((bv + dv) * tw + bu + du));
               b->sample.push_back(static_cast<uint8_t>(s));
               b->dir_z_C.push_back(d_C.z());
@@ -206,7 +206,7 @@ RenderedImage RayCastRenderer::Render(const RenderView& view, const RenderLighti
       const Eigen::Vector3d to_viewer = -b->rays[i].dir_M;
       b->radiance[b->pixel[i]] +=
           shade_weight *
-          CalcRadianceFactor(ph, albedo, hit.shading_normal_M, to_sun_M, to_viewer, vis);
+          radiance.CalcRadianceFactor(albedo, hit.shading_normal_M, to_sun_M, to_viewer, vis);
       b->visibility[b->pixel[i]] += shade_weight * vis;
     }
     for (int pv = 0; pv < th; ++pv) {

@@ -4,15 +4,19 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cctype>
 #include <cmath>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
+#include <thread>
+#include <vector>
 
 #include "core/errors.h"
 #include "core/memory.h"
 #include "core/output.h"
+#include "core/threads.h"
 #include "render/gl_renderer.h"
 #include "render/raycast_renderer.h"
 
@@ -32,18 +36,27 @@ Eigen::Vector2d BrownConrady::Distort(const Eigen::Vector2d& p) const {
 
 Eigen::Vector2d BrownConrady::Undistort(const Eigen::Vector2d& x_d) const {
   if (is_zero()) return x_d;
+  // Newton on D(x) = x_d with the analytic Jacobian, from x = x_d: 3-5
+  // iterations reach the double's resolution for a navigation camera.
   Eigen::Vector2d x = x_d;
-  for (int i = 0; i < 20; ++i) {  // fixed point: x = x_d - (D(x) - x)
-    x = x_d - (Distort(x) - x);
-  }
-  for (int i = 0; i < 5; ++i) {  // Newton polish with a numeric Jacobian
-    const Eigen::Vector2d r = Distort(x) - x_d;
-    if (r.norm() < 1e-15) break;
-    constexpr double h = 1e-7;
+  for (int i = 0; i < 20; ++i) {
+    const double X = x.x(), Y = x.y();
+    const double r2 = X * X + Y * Y;
+    const double radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
+    const double d_radial = k1 + r2 * (2.0 * k2 + 3.0 * k3 * r2);  // d radial / d r2
+    const Eigen::Vector2d r(X * radial + 2.0 * p1 * X * Y + p2 * (r2 + 2.0 * X * X) - x_d.x(),
+                            Y * radial + p1 * (r2 + 2.0 * Y * Y) + 2.0 * p2 * X * Y - x_d.y());
+    if (r.norm() < 1e-15) return x;
+    const double off = 2.0 * X * Y * d_radial + 2.0 * p1 * X + 2.0 * p2 * Y;
     Eigen::Matrix2d J;
-    J.col(0) = (Distort(x + Eigen::Vector2d(h, 0)) - Distort(x - Eigen::Vector2d(h, 0))) / (2 * h);
-    J.col(1) = (Distort(x + Eigen::Vector2d(0, h)) - Distort(x - Eigen::Vector2d(0, h))) / (2 * h);
-    x -= J.lu().solve(r);
+    J << radial + 2.0 * X * X * d_radial + 2.0 * p1 * Y + 6.0 * p2 * X, off, off,
+        radial + 2.0 * Y * Y * d_radial + 6.0 * p1 * Y + 2.0 * p2 * X;
+    const double det = J.determinant();
+    if (!(std::abs(det) > 1e-12)) break;  // a fold of the distortion: no inverse here
+    const Eigen::Vector2d step((J(1, 1) * r.x() - J(0, 1) * r.y()) / det,
+                               (-J(1, 0) * r.x() + J(0, 0) * r.y()) / det);
+    x -= step;
+    if (step.norm() < 1e-17) return x;
   }
   return x;
 }
@@ -423,12 +436,22 @@ Camera::Camera(CameraConfig config, std::unique_ptr<SceneRenderer> renderer,
     return;
   }
   undistorted_.resize(static_cast<size_t>(K.width) * K.height);
-  for (int v = 0; v < K.height; ++v) {
-    for (int u = 0; u < K.width; ++u) {
-      undistorted_[static_cast<size_t>(v) * K.width + u] =
-          K.distortion.Undistort(Eigen::Vector2d((u - K.cx) / K.fx, (v - K.cy) / K.fy));
+  // Rows over the cores (each value depends on its pixel only).
+  std::atomic<int> next_row{0};
+  auto undistort_rows = [&] {
+    for (int v = next_row++; v < K.height; v = next_row++) {
+      for (int u = 0; u < K.width; ++u) {
+        undistorted_[static_cast<size_t>(v) * K.width + u] =
+            K.distortion.Undistort(Eigen::Vector2d((u - K.cx) / K.fx, (v - K.cy) / K.fy));
+      }
     }
+  };
+  std::vector<std::thread> pool;
+  for (int i = 1; i < std::min(CalcAvailableThreads(), K.height); ++i) {
+    pool.emplace_back(undistort_rows);
   }
+  undistort_rows();
+  for (std::thread& th : pool) th.join();
   double u_min = 0, u_max = K.width - 1.0, v_min = 0, v_max = K.height - 1.0;
   auto visit = [&](int u, int v) {
     const Eigen::Vector2d& x = undistorted_[static_cast<size_t>(v) * K.width + u];

@@ -72,8 +72,8 @@ struct BrownConrady {
   bool is_zero() const { return k1 == 0 && k2 == 0 && k3 == 0 && p1 == 0 && p2 == 0; }
   /// Ideal normalized -> distorted normalized coordinates.
   Eigen::Vector2d Distort(const Eigen::Vector2d& x) const;
-  /// Inverse of Distort (fixed-point iteration, then Newton polish); converges
-  /// for the moderate distortions of navigation cameras.
+  /// Inverse of Distort (Newton with the analytic Jacobian, from x_d);
+  /// converges for the moderate distortions of navigation cameras.
   Eigen::Vector2d Undistort(const Eigen::Vector2d& x_d) const;
 };
 

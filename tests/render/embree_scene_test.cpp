@@ -286,6 +286,62 @@ TEST(EmbreeScene, BatchesAndShadowQueriesAgreeWithSingleRays) {
   EXPECT_LT(shadowed, static_cast<int>(shadow.size()) - 100);
 }
 
+// Shading normals come from each tile's post normals, computed when a ray
+// first hits the tile: they are continuous across tile edges, close to the
+// surface's own normal, and the same bits whichever tile is hit first.
+TEST(EmbreeScene, ShadingNormalsAreContinuousAcrossTilesAndIndependentOfOrder) {
+  const LandingFrame L(30 * kDeg, 100 * kDeg);
+  const GaussianCrater crater(L.lat_rad(), L.lon_rad(), 10.0, 50.0);
+  EmbreeSceneConfig config;
+  config.tile_cells = 16;  // 32 m tiles on 2 m posts: the line below crosses many
+  const std::vector<SceneLayer> layers = PlanSceneLayers(crater, L, {{400.0, 2.0}});
+  const EmbreeScene scene(crater, layers, config);
+  const EmbreeScene fresh(crater, layers, config);
+  ASSERT_GT(scene.stats().tiles, 100);
+  // Vertical rays every 5 cm along a line through the crater's flank.
+  std::vector<Ray> rays;
+  for (double x = -120.0; x <= 120.0; x += 0.05) {
+    Ray r;
+    r.origin_M = L.ToM({x, 0.37 * x + 11.0, 100.0});
+    r.dir_M = -L.ToM({x, 0.37 * x + 11.0, 0.0}).normalized();
+    rays.push_back(r);
+  }
+  std::vector<RayHit> hits(rays.size());
+  scene.CastRayBatch(rays, hits, NormalDetail::kShading);
+  // The fresh scene meets its tiles in the reverse order.
+  std::vector<Ray> reversed(rays.rbegin(), rays.rend());
+  std::vector<RayHit> reversed_hits(rays.size());
+  fresh.CastRayBatch(reversed, reversed_hits, NormalDetail::kShading);
+  const double a = Ellipsoid::Moon().a();
+  double worst_step = 0.0, worst_truth = 0.0;
+  for (size_t i = 0; i < hits.size(); ++i) {
+    ASSERT_TRUE(hits[i].hit);
+    const Eigen::Vector3d& n = hits[i].shading_normal_M;
+    const Eigen::Vector3d& n_rev = reversed_hits[hits.size() - 1 - i].shading_normal_M;
+    ASSERT_TRUE(n.allFinite());
+    EXPECT_EQ(n.x(), n_rev.x());
+    EXPECT_EQ(n.y(), n_rev.y());
+    EXPECT_EQ(n.z(), n_rev.z());
+    if (i > 0) {
+      worst_step =
+          std::max(worst_step, std::acos(std::min(1.0, n.dot(hits[i - 1].shading_normal_M))));
+    }
+    // The crater's normal: h(x, y) = -d exp(-r^2 / 2 s^2) in the site's tangent plane.
+    const Eigen::Vector3d p_L = L.ToL(hits[i].p_MQ_M);
+    const double r2 = p_L.x() * p_L.x() + p_L.y() * p_L.y();
+    const double dh_dr2 = 10.0 / (2 * 50.0 * 50.0) * std::exp(-r2 / (2 * 50.0 * 50.0));
+    const Eigen::Vector3d up_L =
+        Eigen::Vector3d(-2 * p_L.x() * dh_dr2, -2 * p_L.y() * dh_dr2, 1.0).normalized();
+    // L's up differs from the ellipsoid normal at the hit by its distance / a.
+    const double tilt = std::hypot(p_L.x(), p_L.y()) / a;
+    worst_truth = std::max(worst_truth, std::acos(std::min(1.0, n.dot(L.R_ML() * up_L))) - tilt);
+  }
+  // 5 cm steps on a flank of <= 7 deg of slope over 2 m cells: the
+  // interpolated normal moves by far less than a degree per step.
+  EXPECT_LT(worst_step, 0.05 * kDeg);
+  EXPECT_LT(worst_truth, 0.1 * kDeg);
+}
+
 ProceduralTerrainConfig SmallProcedural(const LandingFrame& L, double size_m, double res_m) {
   ProceduralTerrainConfig c;
   c.site_lat_rad = L.lat_rad();

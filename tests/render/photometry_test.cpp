@@ -135,6 +135,29 @@ TEST(Photometry, RadianceFactorUsesAlbedoAmbientAndVisibility) {
   EXPECT_NEAR(CalcRadianceFactor(c, 0.2, n, sun, n, 0.0), 0.2 * 0.01, 1e-12);
 }
 
+// The renderers' per-pixel evaluator computes the standard reflectance once;
+// its I/F is CalcRadianceFactor's, bit for bit, for every model.
+TEST(Photometry, RadianceModelGivesCalcRadianceFactorsBits) {
+  for (PhotometricModel m : {PhotometricModel::kLambert, PhotometricModel::kLommelSeeliger,
+                             PhotometricModel::kLunarLambert, PhotometricModel::kHapke}) {
+    PhotometryConfig c;
+    c.model = m;
+    const RadianceModel model(c);
+    for (double inc : {0.0, 20.0, 55.0, 85.0, 95.0}) {
+      for (double emi : {0.0, 40.0, 80.0}) {
+        const Eigen::Vector3d n = Eigen::Vector3d(0.1, -0.2, 1.0).normalized();
+        const Eigen::Vector3d sun(std::sin(inc * kDegToRad), 0, std::cos(inc * kDegToRad));
+        const Eigen::Vector3d eye(0, std::sin(emi * kDegToRad), std::cos(emi * kDegToRad));
+        for (double vis : {0.0, 0.5, 1.0}) {
+          EXPECT_EQ(model.CalcRadianceFactor(0.13, n, sun, eye, vis),
+                    CalcRadianceFactor(c, 0.13, n, sun, eye, vis))
+              << PhotometricModelToString(m) << " i " << inc << " e " << emi;
+        }
+      }
+    }
+  }
+}
+
 TEST(Photometry, ModelNamesRoundTrip) {
   for (PhotometricModel m : {PhotometricModel::kLambert, PhotometricModel::kLommelSeeliger,
                              PhotometricModel::kLunarLambert, PhotometricModel::kHapke}) {
