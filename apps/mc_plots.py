@@ -4,8 +4,9 @@ Embedded into the trnsim binary at build time (apps/CMakeLists.txt) and run by
 `trnsim mc` / `trnsim mc merge` with TRNSIM_PLOT_PYTHON. Usage: mc_plots.py DIR.
 Reads DIR/runs.csv, DIR/mc_summary.json and the terrain_map.csv of the first
 run folder that has one, and writes DIR/plots/{landing_dispersion,
-landing_error,propellant,touchdown_speeds,nees}.png, each saved to
-NAME.partial.png and renamed.
+landing_error,propellant,touchdown_speeds,nees}.png (and nav_comparison.png
+for a campaign whose runs have a baseline estimator, nav.baseline), each
+saved to NAME.partial.png and renamed.
 Exit codes: 0 done, 2 malformed input (message on stderr), 3 numpy/matplotlib missing.
 """
 
@@ -154,7 +155,16 @@ def plot_nees(rows, summary, plots_dir):
     ok = np.isfinite(nees)
     info = summary.get("nees", {})
     if ok.any():
-        ax.plot(runs[ok], nees[ok], "o", ms=4, label="mean NEES per run")
+        nav = summary.get("nav", {})
+        flying = nav.get("estimator", "filter")
+        ax.plot(runs[ok], nees[ok], "o", ms=4, label="mean NEES per run (%s)" % flying)
+        base = column(rows, "baseline_nav_nees_mean")
+        bok = np.isfinite(base)
+        if bok.any():
+            ax.plot(runs[bok], base[bok], "x", ms=4, color="tab:red",
+                    label="%s (baseline, same measurements)"
+                    % nav.get("baseline", {}).get("estimator", "baseline"))
+        ax.set_yscale("log")
         ax.axhline(6.0, color="k", lw=1, label="expected (6 states)")
         band = info.get("band_95")
         if band and band[0] is not None:
@@ -171,6 +181,42 @@ def plot_nees(rows, summary, plots_dir):
     ax.grid(alpha=0.3)
     fig.tight_layout()
     save(fig, plots_dir, "nees")
+
+
+def plot_nav_comparison(rows, summary, plots_dir):
+    """Per run, the touchdown estimate error of the flying estimator against
+    its baseline's on the same measurements (nav.baseline), position and
+    velocity; only for campaigns with a baseline."""
+    dp, bp = column(rows, "nav_position_error_m"), column(rows, "baseline_nav_position_error_m")
+    dv, bv = column(rows, "nav_velocity_error_mps"), column(rows, "baseline_nav_velocity_error_mps")
+    if not (np.isfinite(dp) & np.isfinite(bp)).any():
+        return
+    nav = summary.get("nav", {})
+    flying = nav.get("estimator", "filter")
+    baseline = nav.get("baseline", {}).get("estimator", "baseline")
+    fig, axes = plt.subplots(1, 2, figsize=(11, 5))
+    for ax, a, b, unit, what in ((axes[0], dp, bp, "m", "position"),
+                                 (axes[1], dv, bv, "m/s", "velocity")):
+        ok = np.isfinite(a) & np.isfinite(b) & (a > 0) & (b > 0)
+        if not ok.any():
+            no_data(ax, "no %s errors" % what)
+            continue
+        better = int(np.sum(a[ok] < b[ok]))
+        ax.loglog(b[ok], a[ok], "o", ms=4, alpha=0.7)
+        lo = min(a[ok].min(), b[ok].min()) / 1.5
+        hi = max(a[ok].max(), b[ok].max()) * 1.5
+        ax.plot([lo, hi], [lo, hi], "k--", lw=1, label="equal")
+        ax.set_xlim(lo, hi)
+        ax.set_ylim(lo, hi)
+        ax.set_xlabel("%s (baseline) touchdown %s error [%s]" % (baseline, what, unit))
+        ax.set_ylabel("%s (flying) touchdown %s error [%s]" % (flying, what, unit))
+        ax.set_title("%s smaller in %d of %d runs" % (flying, better, int(ok.sum())), fontsize=10)
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=8, loc="upper left")
+    fig.suptitle("Navigation estimate error at touchdown, per run: %s against %s on the same "
+                 "measurements" % (flying, baseline))
+    fig.tight_layout()
+    save(fig, plots_dir, "nav_comparison")
 
 
 def main():
@@ -196,6 +242,7 @@ def main():
              [("vertical speed [m/s]", column(rows, "vertical_speed_mps")),
               ("horizontal speed [m/s]", column(rows, "horizontal_speed_mps"))])
     plot_nees(rows, summary, plots_dir)
+    plot_nav_comparison(rows, summary, plots_dir)
 
 
 if __name__ == "__main__":

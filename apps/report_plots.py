@@ -8,7 +8,8 @@ Reads RUN_DIR/trajectory.csv (required), events.json (or summary.json's
 RUN_DIR/plots/{altitude,altimeter,velocimeter_horizontal,velocimeter_vertical,
 topo_map}.png, each saved to NAME.partial.png and renamed; a run on the
 navigation filter (nav/estimate.csv with a covariance) also gets
-plots/nav_errors.png (each estimate-error component with its +-3 sigma), and
+plots/nav_errors.png (each estimate-error component with its +-3 sigma, and
+the baseline estimator's of nav/baseline_estimate.csv on the same axes), and
 a run with sensors/trn.csv plots/trn.png (fix error with 3 sigma, availability,
 inliers).
 Exit codes: 0 done, 2 malformed input (message on stderr), 3 numpy/matplotlib missing.
@@ -269,38 +270,81 @@ NAV_COMPONENTS = [
 ]
 
 
-def plot_nav_errors(run_dir, events, plots_dir):
-    # Only runs whose estimate has a covariance (the navigation filter).
-    path = os.path.join(run_dir, "nav", "estimate.csv")
-    if not os.path.exists(path):
-        return
+def nav_estimators(run_dir):
+    """(flying, baseline) estimator names from summary.json's nav block."""
+    flying, baseline = "filter", "baseline"
+    path = os.path.join(run_dir, "summary.json")
+    try:
+        with open(path) as f:
+            nav = json.load(f).get("nav") or {}
+        flying = nav.get("estimator", flying)
+        baseline = (nav.get("baseline") or {}).get("estimator", baseline)
+    except (OSError, ValueError, AttributeError):
+        pass
+    return flying, baseline
+
+
+def read_nav_estimate(path):
     required = ["t_s", "valid"] + [c for e, s, _ in NAV_COMPONENTS for c in (e, s)]
     est = read_csv(path, required, text_columns=("phase",))
     valid = est["valid"] > 0.5
     if not np.any(valid) or not np.any(est["px_3sigma_m"][valid] > 0):
+        return None, None
+    return est, valid
+
+
+def plot_nav_errors(run_dir, events, plots_dir):
+    """nav/estimate.csv (the flying estimator) and, when the run has one,
+    nav/baseline_estimate.csv (nav.baseline) on the same axes: each error
+    component with its +-3 sigma band."""
+    path = os.path.join(run_dir, "nav", "estimate.csv")
+    if not os.path.exists(path):
         return
+    est, valid = read_nav_estimate(path)
+    if est is None:
+        return  # no covariance: perfect navigation
+    flying, baseline_name = nav_estimators(run_dir)
+    series = [(flying, est, valid, "C0")]
+    base_path = os.path.join(run_dir, "nav", "baseline_estimate.csv")
+    if os.path.exists(base_path):
+        base, base_valid = read_nav_estimate(base_path)
+        if base is not None:
+            series.append((baseline_name, base, base_valid, "C3"))
     # From a minute before PDI (the powered descent) when there is one.
     t0 = est["t_s"][valid][0]
     for name, t in events:
         if name == "pdi":
             t0 = max(t0, t - 60.0)
-    keep = valid & (est["t_s"] >= t0)
-    t = est["t_s"][keep]
+    t_end = est["t_s"][valid][-1]
     fig, axes = plt.subplots(3, 2, figsize=(11, 9), sharex=True)
     for k, (e, s, label) in enumerate(NAV_COMPONENTS):
         ax = axes[k % 3][k // 3]
-        ax.fill_between(t, -est[s][keep], est[s][keep], color="C0", alpha=0.2, label="EKF +-3 sigma")
-        ax.plot(t, est[e][keep], color="C0", lw=0.8, label="EKF error")
+        for j, (name, data, ok, color) in enumerate(series):
+            keep = ok & (data["t_s"] >= t0)
+            t = data["t_s"][keep]
+            if j == 0:  # the flying estimator: a band; the baseline: dashed bounds
+                ax.fill_between(t, -data[s][keep], data[s][keep], color=color, alpha=0.2,
+                                label="%s +-3 sigma" % name)
+            else:
+                ax.plot(t, data[s][keep], color=color, lw=0.8, ls="--",
+                        label="%s +-3 sigma" % name)
+                ax.plot(t, -data[s][keep], color=color, lw=0.8, ls="--")
+            ax.plot(t, data[e][keep], color=color, lw=0.8, label="%s error" % name)
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
-        mark_events(ax, events, t[0], t[-1], label=(k % 3 == 0))
+        mark_events(ax, events, t0, t_end, label=(k % 3 == 0))
         if k == 0:
             ax.legend(loc="lower left", fontsize=7)
     for ax in axes[2]:
         ax.set_xlabel("t [s]")
-    fig.suptitle("Navigation error (estimate minus truth, in M) and its 3-sigma bounds")
+    title = "Navigation error (estimate minus truth, in M) and its 3-sigma bounds"
+    if len(series) > 1:
+        title += ": %s (flying) and %s (baseline, same measurements)" % (flying, baseline_name)
+    fig.suptitle(title)
     fig.tight_layout()
     save(fig, plots_dir, "nav_errors")
+
+
 TRN_COLUMNS = [
     "t_s", "status", "method", "fix_e_m", "fix_n_m", "fix_u_m", "truth_e_m", "truth_n_m",
     "truth_u_m", "sigma_e_m", "sigma_n_m", "sigma_u_m", "inliers", "score", "runtime_ms",

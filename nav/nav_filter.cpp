@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/output.h"
@@ -49,6 +50,21 @@ NavFilterConfig LoadNavFilterConfig(const ConfigNode& nav) {
   nav.Read("estimator", &est);
   if (!StringToNavEstimator(est, &c.estimator)) {
     nav.Fail("estimator", "unknown estimator '" + est + "' (ekf, smoother)");
+  }
+  {
+    // Default: the EKF beside the smoother, nothing beside the EKF.
+    std::string base = c.estimator == NavEstimator::kSmoother ? "ekf" : "none";
+    nav.Read("baseline", &base);
+    NavEstimator b = NavEstimator::kEkf;
+    if (base != "none") {
+      if (!StringToNavEstimator(base, &b)) {
+        nav.Fail("baseline", "unknown baseline '" + base + "' (ekf, smoother, none)");
+      }
+      if (b == c.estimator) {
+        nav.Fail("baseline", "the baseline must be another estimator than '" + est + "' (or none)");
+      }
+      c.baseline = b;
+    }
   }
   {
     const ConfigNode k = nav.Child("smoother");
@@ -98,7 +114,9 @@ NavFilterConfig LoadNavFilterConfig(const ConfigNode& nav) {
     nav.Read(s.key, s.value);
     nav.CheckRange(s.key, *s.value, 0.0, s.hi);
   }
-  if (c.estimator == NavEstimator::kSmoother && !(c.accel_bias_walk_mps2_rts > 0.0)) {
+  const bool smoother =
+      c.estimator == NavEstimator::kSmoother || c.baseline == NavEstimator::kSmoother;
+  if (smoother && !(c.accel_bias_walk_mps2_rts > 0.0)) {
     nav.Fail("accel_bias_walk_mps2_rts",
              "must be > 0 for the smoother (it links the keyframes' accelerometer biases)");
   }
@@ -111,23 +129,53 @@ NavFilterConfig LoadNavFilterConfig(const ConfigNode& nav) {
 std::string FormatNavFilterConfig(const NavFilterConfig& c) {
   const InitialKnowledgeConfig& k = c.initial_knowledge;
   return fmt::format(
-      "estimator: {}, initial_knowledge: {{along_track_m: {}, cross_track_m: {}, radial_m: {}, "
+      "estimator: {}, baseline: {}, initial_knowledge: {{along_track_m: {}, cross_track_m: {}, "
+      "radial_m: {}, "
       "velocity_mps: {}}}, gravity_degree: {}, gravity_noise_mps2: {}, accel_bias_sigma_mps2: {}, "
       "accel_bias_walk_mps2_rts: {}, altimeter_bias_sigma_m: {}, altimeter_scale_sigma: {}, "
       "velocimeter_bias_sigma_mps: {}, velocimeter_scale_sigma: {}, "
       "velocimeter_bias_walk_mps_rts: {}, map_sigma_m: {}, altimeter_terrain_slope: {}, "
       "gate_probability: {}, smoother: {{keyframe_rate_hz: {}, window_keyframes: {}, "
       "coast_keyframe_period_s: {}, huber_sigma: {}, max_iterations: {}}}",
-      NavEstimatorToString(c.estimator), FormatDouble(k.along_track_m),
-      FormatDouble(k.cross_track_m), FormatDouble(k.radial_m), FormatDouble(k.velocity_mps),
-      c.gravity_degree, FormatDouble(c.gravity_noise_mps2), FormatDouble(c.accel_bias_sigma_mps2),
-      FormatDouble(c.accel_bias_walk_mps2_rts), FormatDouble(c.altimeter_bias_sigma_m),
-      FormatDouble(c.altimeter_scale_sigma), FormatDouble(c.velocimeter_bias_sigma_mps),
-      FormatDouble(c.velocimeter_scale_sigma), FormatDouble(c.velocimeter_bias_walk_mps_rts),
-      FormatDouble(c.map_sigma_m), c.altimeter_terrain_slope ? "true" : "false",
-      FormatDouble(c.gate_probability), FormatDouble(c.smoother.keyframe_rate_hz),
-      c.smoother.window_keyframes, FormatDouble(c.smoother.coast_keyframe_period_s),
-      FormatDouble(c.smoother.huber_sigma), c.smoother.max_iterations);
+      NavEstimatorToString(c.estimator),
+      c.baseline ? NavEstimatorToString(*c.baseline) : std::string("none"),
+      FormatDouble(k.along_track_m), FormatDouble(k.cross_track_m), FormatDouble(k.radial_m),
+      FormatDouble(k.velocity_mps), c.gravity_degree, FormatDouble(c.gravity_noise_mps2),
+      FormatDouble(c.accel_bias_sigma_mps2), FormatDouble(c.accel_bias_walk_mps2_rts),
+      FormatDouble(c.altimeter_bias_sigma_m), FormatDouble(c.altimeter_scale_sigma),
+      FormatDouble(c.velocimeter_bias_sigma_mps), FormatDouble(c.velocimeter_scale_sigma),
+      FormatDouble(c.velocimeter_bias_walk_mps_rts), FormatDouble(c.map_sigma_m),
+      c.altimeter_terrain_slope ? "true" : "false", FormatDouble(c.gate_probability),
+      FormatDouble(c.smoother.keyframe_rate_hz), c.smoother.window_keyframes,
+      FormatDouble(c.smoother.coast_keyframe_period_s), FormatDouble(c.smoother.huber_sigma),
+      c.smoother.max_iterations);
+}
+
+std::map<std::string, NisSummary> SummarizeNis(const std::vector<NavUpdateRecord>& updates) {
+  struct Sum {
+    long n = 0;
+    long dof = 0;
+    double nis = 0.0;
+  };
+  std::map<std::string, Sum> sums;
+  for (const NavUpdateRecord& u : updates) {
+    if (!u.accepted || u.dim <= 0 || !std::isfinite(u.nis)) continue;
+    Sum& s = sums[u.type];
+    ++s.n;
+    s.dof += u.dim;
+    s.nis += u.nis;
+  }
+  std::map<std::string, NisSummary> out;
+  for (const auto& [type, s] : sums) {
+    NisSummary& r = out[type];
+    r.count = s.n;
+    r.dof_per_update = static_cast<double>(s.dof) / static_cast<double>(s.n);
+    r.mean = s.nis / static_cast<double>(s.n);
+    const int dof = static_cast<int>(std::min<long>(s.dof, 1'000'000'000L));
+    r.band_lo = CalcChiSquareQuantile(dof, 0.025) / static_cast<double>(s.n);
+    r.band_hi = CalcChiSquareQuantile(dof, 0.975) / static_cast<double>(s.n);
+  }
+  return out;
 }
 
 std::map<std::string, NavUpdateCounts> NavFilter::CountUpdates() const {

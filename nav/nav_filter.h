@@ -53,6 +53,10 @@
 //   nav:
 //     mode: filter
 //     estimator: ekf                       # or smoother
+//     baseline: none                       # ekf, smoother or none: a second estimator fed
+//                                          # the same measurements beside the flying one,
+//                                          # the comparison in the run's plots and summary;
+//                                          # default ekf for estimator smoother, else none
 //     smoother: {keyframe_rate_hz: 2, window_keyframes: 20, coast_keyframe_period_s: 10,
 //                huber_sigma: 3, max_iterations: 10}   # estimator smoother only
 //     initial_knowledge: {along_track_m: 300, cross_track_m: 100, radial_m: 50, velocity_mps: 0.1}
@@ -75,6 +79,7 @@
 
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -127,6 +132,9 @@ struct SmootherConfig {
 
 struct NavFilterConfig {
   NavEstimator estimator = NavEstimator::kEkf;
+  /// The baseline estimator run beside the flying one (never the same kind);
+  /// nullopt: none.
+  std::optional<NavEstimator> baseline;
   SmootherConfig smoother;
   InitialKnowledgeConfig initial_knowledge;
   int gravity_degree = 4;
@@ -182,6 +190,21 @@ class NavFilter : public NavSource {
   /// Accepted / rejected / invalid updates per type.
   std::map<std::string, NavUpdateCounts> CountUpdates() const;
 };
+
+/// The NIS of one update type, over its accepted updates: mean NIS and the
+/// 95 % band of that mean for a consistent filter (the sum of N independent
+/// NIS is chi-square with the sum of their dimensions as degrees of freedom).
+struct NisSummary {
+  long count = 0;               ///< accepted updates
+  double dof_per_update = 0.0;  ///< mean innovation dimension
+  double mean = 0.0;
+  double band_lo = 0.0;
+  double band_hi = 0.0;
+  bool in_band() const { return mean >= band_lo && mean <= band_hi; }
+};
+/// Per update type (altimeter, velocimeter, trn); types without an accepted
+/// update are left out.
+std::map<std::string, NisSummary> SummarizeNis(const std::vector<NavUpdateRecord>& updates);
 
 /// The estimator of `config`. The references must outlive the filter.
 std::unique_ptr<NavFilter> MakeNavFilter(const NavFilterConfig& config,

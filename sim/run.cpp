@@ -10,6 +10,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include "core/errors.h"
@@ -25,6 +26,7 @@
 #include "render/terrain_map.h"
 #include "sim/hda_model.h"
 #include "sim/hda_products.h"
+#include "sim/nav_tee.h"
 #include "sim/scheduler.h"
 
 namespace trnsim {
@@ -166,6 +168,55 @@ struct NavScore {
     ++nees_count;
   }
 };
+
+// summary.json's nav block of one estimator: its estimate error at the end
+// of the flight, mean NEES, update counts and NIS per type, and the
+// smoother's solve statistics.
+nlohmann::json NavFilterJson(const NavFilter& filter, NavEstimator estimator, const NavScore& score,
+                             bool touchdown) {
+  nlohmann::json nav;
+  nav["estimator"] = NavEstimatorToString(estimator);
+  // The estimate error of the flight software's last estimate (at or just
+  // before touchdown), estimate minus truth at the estimate's time.
+  double dp = std::numeric_limits<double>::quiet_NaN(), dv = dp;
+  if (score.have_last) {
+    dp = (score.last.p_MB_M - score.last_truth.head<3>()).norm();
+    dv = (score.last.v_MB_M - score.last_truth.segment<3>(3)).norm();
+  }
+  nav[touchdown ? "touchdown_position_error_m" : "final_position_error_m"] = Num(dp);
+  nav[touchdown ? "touchdown_velocity_error_mps" : "final_velocity_error_mps"] = Num(dv);
+  nav["nees_mean"] = score.nees_count > 0
+                         ? Num(score.nees_sum / static_cast<double>(score.nees_count))
+                         : nlohmann::json(nullptr);
+  nav["nees_dim"] = 6;
+  nlohmann::json ups = nlohmann::json::object();
+  for (const auto& [type, c] : filter.CountUpdates()) {
+    ups[type] = {{"accepted", c.accepted}, {"rejected", c.rejected}, {"invalid", c.invalid}};
+  }
+  nav["updates"] = ups;
+  nlohmann::json nis = nlohmann::json::object();
+  for (const auto& [type, n] : SummarizeNis(filter.updates())) {
+    nis[type] = {{"count", n.count},
+                 {"dof_per_update", Num(n.dof_per_update)},
+                 {"mean", Num(n.mean)},
+                 {"band_95", {Num(n.band_lo), Num(n.band_hi)}},
+                 {"in_band", n.in_band()}};
+  }
+  nav["nis"] = nis;
+  if (const auto* sm = dynamic_cast<const Smoother*>(&filter)) {
+    const SmootherStats& st = sm->stats();
+    nav["smoother"] = {{"keyframes", st.keyframes},
+                       {"solves", st.solves},
+                       {"marginalized", st.marginalized},
+                       {"solve_ms_mean", st.solves > 0 ? Num(1e3 * st.solve_seconds / st.solves)
+                                                       : nlohmann::json(nullptr)},
+                       {"solve_ms_max", Num(1e3 * st.max_solve_seconds)}};
+    spdlog::info("smoother: {} keyframes, {} solves ({:.2f} ms mean, {:.2f} ms max)", st.keyframes,
+                 st.solves, st.solves > 0 ? 1e3 * st.solve_seconds / st.solves : 0.0,
+                 1e3 * st.max_solve_seconds);
+  }
+  return nav;
+}
 
 std::unique_ptr<TerrainSource> MakeOnboardMap(const ScenarioConfig& sc, const TerrainSource& truth,
                                               const RngStreams& streams) {
@@ -379,23 +430,44 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
   sim.set_recorder([&](const FlightSample& s) { traj.Append(s); });
   EstimateWriter estimates(out_dir / "nav" / "estimate.csv");
   NavScore nav_score;
+  // The navigation filter: its onboard gravity model, and the initial
+  // knowledge drawn from the run's streams at the start of the orbit and,
+  // as a state-vector update from the ground, of the descent coast. A
+  // baseline estimator (nav.baseline) gets the same measurements, the same
+  // initial knowledge and the same estimate requests (sim/nav_tee.h).
+  std::unique_ptr<GravityModel> nav_gravity;
+  std::unique_ptr<NavFilter> filter;
+  std::unique_ptr<NavFilter> baseline;
+  std::unique_ptr<NavTee> tee;
+  std::optional<EstimateWriter> baseline_estimates;
+  NavScore baseline_score;
+  Rng knowledge_rng = streams.Stream("nav_initial_knowledge");
   sim.set_estimate_recorder([&](const NavEstimate& e, const SimState& truth, FlightPhase phase) {
     estimates.Append(e, truth, phase);
     nav_score.Add(e, truth);
+    if (tee) {
+      baseline_estimates->Append(tee->last_baseline_estimate(), truth, phase);
+      baseline_score.Add(tee->last_baseline_estimate(), truth);
+    }
   });
-  // The navigation filter: its onboard gravity model, and the initial
-  // knowledge drawn from the run's streams at the start of the orbit and,
-  // as a state-vector update from the ground, of the descent coast.
-  std::unique_ptr<GravityModel> nav_gravity;
-  std::unique_ptr<NavFilter> filter;
-  Rng knowledge_rng = streams.Stream("nav_initial_knowledge");
   if (sc.nav_mode == NavMode::kFilter) {
     nav_gravity = MakeGravityModel(sc.gravity.spec,
                                    std::min(sc.nav_filter.gravity_degree, gravity->degree()));
     filter = MakeNavFilter(sc.nav_filter, *nav_gravity, *onboard_map);
     spdlog::info("navigation: {} on {}", NavEstimatorToString(sc.nav_filter.estimator),
                  nav_gravity->description());
-    sim.set_nav_source(filter.get());
+    if (sc.nav_filter.baseline) {
+      NavFilterConfig bc = sc.nav_filter;
+      bc.estimator = *sc.nav_filter.baseline;
+      baseline = MakeNavFilter(bc, *nav_gravity, *onboard_map);
+      tee = std::make_unique<NavTee>(*filter, *baseline);
+      baseline_estimates.emplace(out_dir / "nav" / "baseline_estimate.csv");
+      spdlog::info("navigation baseline: {} on the same measurements (nav/baseline_*.csv)",
+                   NavEstimatorToString(bc.estimator));
+      sim.set_nav_source(tee.get());
+    } else {
+      sim.set_nav_source(filter.get());
+    }
     sim.set_phase_listener([&](FlightPhase phase, double t, const SimState& y) {
       if (phase != FlightPhase::kOrbit && phase != FlightPhase::kDescentCoast) return;
       const Eigen::Vector3d p = y.head<3>();
@@ -407,6 +479,7 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
       for (int k = 0; k < 6; ++k) n[k] = knowledge_rng.Normal();
       const Eigen::Matrix<double, 6, 1> e = C * n;
       filter->Initialize(t, p + e.head<3>(), v + e.tail<3>(), P);
+      if (baseline) baseline->Initialize(t, p + e.head<3>(), v + e.tail<3>(), P);
     });
   }
   if (sc.divert) sim.set_divert(*sc.divert);
@@ -432,6 +505,10 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
   traj.Commit();
   estimates.Commit();
   if (filter) WriteUpdates(out_dir / "nav" / "updates.csv", filter->updates());
+  if (baseline) {
+    baseline_estimates->Commit();
+    WriteUpdates(out_dir / "nav" / "baseline_updates.csv", baseline->updates());
+  }
   for (auto& m : models) m->Finish();
   WriteTerrainMap(*terrain, L, sc.output.terrain_map_half_width_m, sc.output.terrain_map_points,
                   out_dir / "terrain_map.csv");
@@ -576,39 +653,11 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
   for (const auto& m : models) sensors[m->name()] = {{"samples", m->samples()}};
   js["sensors"] = sensors;
   if (filter) {
-    nlohmann::json nav;
+    nlohmann::json nav = NavFilterJson(*filter, sc.nav_filter.estimator, nav_score, td != nullptr);
     nav["mode"] = NavModeToString(sc.nav_mode);
-    nav["estimator"] = NavEstimatorToString(sc.nav_filter.estimator);
-    // The estimate error of the flight software's last estimate (at or just
-    // before touchdown), estimate minus truth at the estimate's time.
-    double dp = std::numeric_limits<double>::quiet_NaN(), dv = dp;
-    if (nav_score.have_last) {
-      dp = (nav_score.last.p_MB_M - nav_score.last_truth.head<3>()).norm();
-      dv = (nav_score.last.v_MB_M - nav_score.last_truth.segment<3>(3)).norm();
-    }
-    nav[td ? "touchdown_position_error_m" : "final_position_error_m"] = Num(dp);
-    nav[td ? "touchdown_velocity_error_mps" : "final_velocity_error_mps"] = Num(dv);
-    nav["nees_mean"] = nav_score.nees_count > 0
-                           ? Num(nav_score.nees_sum / static_cast<double>(nav_score.nees_count))
-                           : nlohmann::json(nullptr);
-    nav["nees_dim"] = 6;
-    nlohmann::json ups = nlohmann::json::object();
-    for (const auto& [type, c] : filter->CountUpdates()) {
-      ups[type] = {{"accepted", c.accepted}, {"rejected", c.rejected}, {"invalid", c.invalid}};
-    }
-    nav["updates"] = ups;
-    if (const auto* sm = dynamic_cast<const Smoother*>(filter.get())) {
-      const SmootherStats& st = sm->stats();
-      nav["smoother"] = {{"keyframes", st.keyframes},
-                         {"solves", st.solves},
-                         {"marginalized", st.marginalized},
-                         {"solve_ms_mean", st.solves > 0 ? Num(1e3 * st.solve_seconds / st.solves)
-                                                         : nlohmann::json(nullptr)},
-                         {"solve_ms_max", Num(1e3 * st.max_solve_seconds)}};
-      spdlog::info("smoother: {} keyframes, {} solves ({:.2f} ms mean, {:.2f} ms max)",
-                   st.keyframes, st.solves,
-                   st.solves > 0 ? 1e3 * st.solve_seconds / st.solves : 0.0,
-                   1e3 * st.max_solve_seconds);
+    if (baseline) {
+      nav["baseline"] =
+          NavFilterJson(*baseline, *sc.nav_filter.baseline, baseline_score, td != nullptr);
     }
     js["nav"] = nav;
   }

@@ -27,6 +27,7 @@
 #include "core/log.h"
 #include "core/output.h"
 #include "core/rng.h"
+#include "nav/nav_filter.h"
 #include "sim/dispersion.h"
 #include "sim/montecarlo/statistics.h"
 #include "sim/run.h"
@@ -392,12 +393,27 @@ void AggregateCampaign(const std::filesystem::path& dir) {
 
   std::string csv =
       "run,seed,outcome,touchdown_e_m,touchdown_n_m,position_error_m,vertical_speed_mps,"
-      "horizontal_speed_mps,propellant_used_kg,nav_nees_mean";
+      "horizontal_speed_mps,propellant_used_kg,nav_nees_mean,nav_position_error_m,"
+      "nav_velocity_error_mps,baseline_nav_nees_mean,baseline_nav_position_error_m,"
+      "baseline_nav_velocity_error_mps";
   for (const auto& k : keys) csv += "," + k;
   csv += "\n";
   std::map<std::string, int> outcomes;
   std::vector<Eigen::Vector2d> points;
   std::vector<double> errors, vspeed, hspeed, used_landed, remaining_landed, nees;
+  // The navigation estimate's error at the end of the flight (summary.json's
+  // nav block) and the same of the baseline estimator beside it.
+  struct NavTally {
+    std::string estimator;
+    std::vector<double> nees, position_m, velocity_mps;
+    // NIS per update type pooled over the runs: sum of NIS, updates, degrees of freedom.
+    struct Pool {
+      double nis = 0.0;
+      double count = 0.0;
+      double dof = 0.0;
+    };
+    std::map<std::string, Pool> nis;
+  } flying_nav, baseline_nav;
   std::vector<std::vector<double>> drawn(keys.size());
   // Hazard detection (runs whose summary has an `hda` block).
   struct HdaTally {
@@ -457,8 +473,47 @@ void AggregateCampaign(const std::filesystem::path& dir) {
         hda.tn += c.value("true_negative", int64_t{0});
       }
     }
+    // End-of-flight estimate errors: touchdown_* when the run touched down, else final_*.
+    auto nav_errors = [](const nlohmann::json& nav, NavTally* tally) {
+      const auto pick = [&](const char* a, const char* b) {
+        return nav.contains(a) ? JsonNum(nav[a]) : JsonNum(nav.value(b, nlohmann::json()));
+      };
+      const double dp = pick("touchdown_position_error_m", "final_position_error_m");
+      const double dv = pick("touchdown_velocity_error_mps", "final_velocity_error_mps");
+      tally->estimator = nav.value("estimator", "");
+      if (nav.contains("nis") && nav["nis"].is_object()) {
+        for (const auto& [type, n] : nav["nis"].items()) {
+          const double count = JsonNum(n.value("count", nlohmann::json()));
+          const double mean = JsonNum(n.value("mean", nlohmann::json()));
+          const double dof = JsonNum(n.value("dof_per_update", nlohmann::json()));
+          if (!(count > 0) || !std::isfinite(mean) || !std::isfinite(dof)) continue;
+          NavTally::Pool& p = tally->nis[type];
+          p.nis += count * mean;
+          p.count += count;
+          p.dof += count * dof;
+        }
+      }
+      if (std::isfinite(dp)) tally->position_m.push_back(dp);
+      if (std::isfinite(dv)) tally->velocity_mps.push_back(dv);
+      return std::pair{dp, dv};
+    };
+    double nav_dp = kNaN, nav_dv = kNaN, base_dp = kNaN, base_dv = kNaN, base_nees = kNaN;
+    if (s.contains("nav") && s["nav"].is_object()) {
+      std::tie(nav_dp, nav_dv) = nav_errors(s["nav"], &flying_nav);
+      if (std::isfinite(nees_mean)) flying_nav.nees.push_back(nees_mean);
+      if (s["nav"].contains("baseline") && s["nav"]["baseline"].is_object()) {
+        std::tie(base_dp, base_dv) = nav_errors(s["nav"]["baseline"], &baseline_nav);
+        if (std::filesystem::exists(rd / "nav" / "baseline_estimate.csv")) {
+          base_nees = CalcMeanNees(rd / "nav" / "baseline_estimate.csv");
+          if (std::isfinite(base_nees)) baseline_nav.nees.push_back(base_nees);
+        }
+      }
+    }
     std::string row = fmt::format("{},{},{}", i, seed, outcome);
-    for (double x : {e, n, err, vz, vh, used, nees_mean}) row += "," + Cell(x);
+    for (double x :
+         {e, n, err, vz, vh, used, nees_mean, nav_dp, nav_dv, base_nees, base_dp, base_dv}) {
+      row += "," + Cell(x);
+    }
     nlohmann::json values = nlohmann::json::object();
     if (std::filesystem::exists(rd / "dispersions.json")) {
       values = ReadJson(rd / "dispersions.json").value("values", nlohmann::json::object());
@@ -536,6 +591,43 @@ void AggregateCampaign(const std::filesystem::path& dir) {
                  {"note",
                   "per-run mean NEES over the 6 position and velocity states (diagonal "
                   "covariance from the recorded 3-sigma); runs * mean ~ chi-square(runs * 6)"}};
+  }
+  // The estimators side by side: the flying one and its baseline (nav.baseline).
+  auto nav_json = [&](const NavTally& t) {
+    nlohmann::json n = {{"estimator", t.estimator},
+                        {"position_error_m", StatsJson(CalcSampleStats(t.position_m))},
+                        {"velocity_error_mps", StatsJson(CalcSampleStats(t.velocity_mps))}};
+    nlohmann::json nis = nlohmann::json::object();
+    for (const auto& [type, p] : t.nis) {
+      const int dof = static_cast<int>(std::min(p.dof, 1.0e9));
+      const double lo = CalcChiSquareQuantile(dof, 0.025) / p.count;
+      const double hi = CalcChiSquareQuantile(dof, 0.975) / p.count;
+      const double mean = p.nis / p.count;
+      nis[type] = {{"updates", static_cast<int64_t>(p.count)},
+                   {"dof_per_update", Num(p.dof / p.count)},
+                   {"mean", Num(mean)},
+                   {"band_95", {Num(lo), Num(hi)}},
+                   {"in_band", mean >= lo && mean <= hi}};
+    }
+    n["nis"] = nis;
+    if (!t.nees.empty()) {
+      const SampleStats ns = CalcSampleStats(t.nees);
+      const NeesBand band = CalcNeesBand(static_cast<int>(t.nees.size()), 6, 0.95);
+      n["nees"] = {{"runs", ns.count},
+                   {"mean", Num(ns.mean)},
+                   {"band_95", {Num(band.lo), Num(band.hi)}},
+                   {"consistent", ns.mean >= band.lo && ns.mean <= band.hi}};
+    }
+    return n;
+  };
+  if (!flying_nav.position_m.empty() || !flying_nav.velocity_mps.empty()) {
+    j["nav"] = nav_json(flying_nav);
+    j["nav"]["note"] =
+        "the estimate's error at the end of the flight (touchdown, or the last estimate), "
+        "estimate minus truth; nis: accepted updates of every run pooled per type, "
+        "sum of NIS ~ chi-square(sum of dimensions); baseline: the second estimator fed the "
+        "same measurements (nav.baseline), which does not fly";
+    if (!baseline_nav.position_m.empty()) j["nav"]["baseline"] = nav_json(baseline_nav);
   }
   if (hda.runs > 0) {
     auto ratio = [](double a, double b) { return b > 0 ? Num(a / b) : nlohmann::json(nullptr); };

@@ -10,6 +10,7 @@
 #include <Eigen/Geometry>
 
 #include <cmath>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -133,6 +134,74 @@ TEST(NavFilterConfig, ValidatesNamingTheKey) {
   const NavFilterConfig d =
       LoadNavFilterConfig(ConfigNode::LoadString(text, "nav.yaml").Child("nav"));
   EXPECT_EQ(FormatNavFilterConfig(d), FormatNavFilterConfig(c));
+}
+
+// nav.baseline: the EKF beside the smoother by default, nothing beside the
+// EKF; never the flying estimator itself.
+TEST(NavFilterConfig, BaselineDefaultsAndErrors) {
+  auto load = [](const std::string& yaml) {
+    return LoadNavFilterConfig(ConfigNode::LoadString(yaml, "nav.yaml").Child("nav"));
+  };
+  EXPECT_FALSE(load("nav: {estimator: ekf}").baseline.has_value());
+  EXPECT_EQ(load("nav: {estimator: smoother}").baseline, NavEstimator::kEkf);
+  EXPECT_FALSE(load("nav: {estimator: smoother, baseline: none}").baseline.has_value());
+  EXPECT_EQ(load("nav: {estimator: ekf, baseline: smoother}").baseline, NavEstimator::kSmoother);
+  EXPECT_NE(ErrorOf("nav: {estimator: ekf, baseline: ekf}").find("nav.baseline"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("nav: {baseline: ukf}").find("nav.baseline"), std::string::npos);
+  // The smoother as the baseline needs the bias random walk, as when it flies.
+  EXPECT_NE(ErrorOf("nav: {baseline: smoother, accel_bias_walk_mps2_rts: 0}")
+                .find("nav.accel_bias_walk_mps2_rts"),
+            std::string::npos);
+  for (const char* yaml :
+       {"nav: {estimator: smoother}", "nav: {estimator: ekf, baseline: smoother}",
+        "nav: {estimator: smoother, baseline: none}"}) {
+    const NavFilterConfig c = load(yaml);
+    const NavFilterConfig d = load("nav: {" + FormatNavFilterConfig(c) + "}");
+    EXPECT_EQ(d.baseline, c.baseline) << yaml;
+    EXPECT_EQ(FormatNavFilterConfig(d), FormatNavFilterConfig(c)) << yaml;
+  }
+}
+
+// SummarizeNis: the accepted updates only; for NIS drawn from the
+// chi-square of their dimension the mean lies in its 95 % band (about 95 %
+// of the time), and for NIS twice too large it does not.
+TEST(NavFilter, NisSummaryAndItsBand) {
+  Rng rng(5);
+  std::vector<NavUpdateRecord> updates;
+  auto add = [&](const char* type, int dim, double nis, bool accepted) {
+    NavUpdateRecord u;
+    u.type = type;
+    u.dim = dim;
+    u.nis = nis;
+    u.accepted = accepted;
+    updates.push_back(u);
+  };
+  auto chi2 = [&](int dim) {
+    double x = 0.0;
+    for (int k = 0; k < dim; ++k) x += std::pow(rng.Normal(), 2);
+    return x;
+  };
+  for (int i = 0; i < 2000; ++i) {
+    add("altimeter", 1, chi2(1), true);
+    add("velocimeter", 3, 2.0 * chi2(3), true);  // covariance half the truth: twice the NIS
+  }
+  add("altimeter", 1, 1e6, false);  // rejected: left out
+  add("trn", 0, 0.0, false);        // invalid: no accepted trn update, no entry
+  const std::map<std::string, NisSummary> nis = SummarizeNis(updates);
+  ASSERT_EQ(nis.size(), 2u);  // no accepted trn update: left out
+  const NisSummary& alt = nis.at("altimeter");
+  EXPECT_EQ(alt.count, 2000);
+  EXPECT_EQ(alt.dof_per_update, 1.0);
+  EXPECT_TRUE(alt.in_band()) << alt.mean;
+  // The band of the mean of 2000 chi-square(1): 1 -+ 1.96 sqrt(2 / 2000).
+  EXPECT_NEAR(alt.band_lo, 1.0 - 1.96 * std::sqrt(2.0 / 2000), 0.005);
+  EXPECT_NEAR(alt.band_hi, 1.0 + 1.96 * std::sqrt(2.0 / 2000), 0.005);
+  const NisSummary& vel = nis.at("velocimeter");
+  EXPECT_EQ(vel.dof_per_update, 3.0);
+  EXPECT_NEAR(vel.mean, 6.0, 0.3);
+  EXPECT_FALSE(vel.in_band());
+  EXPECT_LT(vel.band_hi, 3.2);
 }
 
 TEST(NavFilterConfig, InitialKnowledgeFrame) {

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <ostream>
 #include <string>
+#include <vector>
 
 #include "core/output.h"
 #include "tests/test_util.h"
@@ -70,9 +71,55 @@ TEST_P(ClosedLoop, LsamLandsOnTheFilter) {
   long rows = 0;
   while (std::getline(up, row)) ++rows;
   EXPECT_GT(rows, 150);
+  // NIS per update type over the accepted updates, with the band of its mean.
+  for (const char* type : {"altimeter", "velocimeter"}) {
+    const nlohmann::json& n = nav["nis"][type];
+    EXPECT_EQ(n["count"].get<long>(), nav["updates"][type]["accepted"].get<long>()) << type;
+    EXPECT_GT(n["mean"].get<double>(), 0.0) << type;
+    EXPECT_LT(n["band_95"][0].get<double>(), n["band_95"][1].get<double>()) << type;
+    const bool in = n["mean"].get<double>() >= n["band_95"][0].get<double>() &&
+                    n["mean"].get<double>() <= n["band_95"][1].get<double>();
+    EXPECT_EQ(n["in_band"].get<bool>(), in) << type;
+  }
+  // The smoother flies with the EKF beside it on the same measurements
+  // (nav.baseline's default); the EKF flies alone.
+  const bool smoother = std::string(GetParam().name) == "smoother";
+  EXPECT_EQ(nav.contains("baseline"), smoother);
+  EXPECT_EQ(fs::exists(dir / "nav" / "baseline_estimate.csv"), smoother);
+  EXPECT_EQ(fs::exists(dir / "nav" / "baseline_updates.csv"), smoother);
+  if (smoother) {
+    const nlohmann::json& b = nav["baseline"];
+    EXPECT_EQ(b["estimator"], "ekf");
+    EXPECT_FALSE(b.contains("smoother"));
+    // Same measurements: the same updates offered, and both near the ground.
+    for (const char* type : {"altimeter", "velocimeter"}) {
+      const long offered = nav["updates"][type]["accepted"].get<long>() +
+                           nav["updates"][type]["rejected"].get<long>() +
+                           nav["updates"][type]["invalid"].get<long>();
+      const long offered_b = b["updates"][type]["accepted"].get<long>() +
+                             b["updates"][type]["rejected"].get<long>() +
+                             b["updates"][type]["invalid"].get<long>();
+      EXPECT_EQ(offered, offered_b) << type;
+    }
+    EXPECT_LT(b["touchdown_position_error_m"].get<double>(), 50.0);
+    EXPECT_LT(b["touchdown_velocity_error_mps"].get<double>(), 0.3);
+    // One baseline row per flying row, at the same times.
+    auto times = [](const fs::path& p) {
+      std::ifstream in(p);
+      std::string line;
+      std::getline(in, line);
+      std::vector<std::string> t;
+      while (std::getline(in, line)) t.push_back(line.substr(0, line.find(',')));
+      return t;
+    };
+    const std::vector<std::string> t_fly = times(dir / "nav" / "estimate.csv");
+    EXPECT_GT(t_fly.size(), 1000u);
+    EXPECT_EQ(times(dir / "nav" / "baseline_estimate.csv"), t_fly);
+  }
   // The resolved configuration replays the filter's settings.
   const std::string resolved = ReadTextFile(dir / "config.resolved.yaml");
-  EXPECT_NE(resolved.find(std::string("nav: {mode: filter, estimator: ") + GetParam().name),
+  EXPECT_NE(resolved.find(std::string("nav: {mode: filter, estimator: ") + GetParam().name +
+                          ", baseline: " + (smoother ? "ekf" : "none")),
             std::string::npos);
 }
 

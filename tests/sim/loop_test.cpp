@@ -6,10 +6,14 @@
 
 #include <cmath>
 #include <memory>
+#include <string>
+#include <variant>
+#include <vector>
 
 #include "env/gravity.h"
 #include "env/terrain.h"
 #include "sim/flight.h"
+#include "sim/nav_tee.h"
 #include "sim/targeter.h"
 #include "tests/test_util.h"
 
@@ -287,6 +291,49 @@ TEST_F(LoopTest, DenseOutputModelsDoNotCutTheSteps) {
     EXPECT_GT(f, 0.1 * vehicle_->thrust_at(1.0) / vehicle_->mass_kg);
     EXPECT_LT(f, vehicle_->thrust_at(1.0) / vehicle_->dry_mass_kg());
   }
+}
+
+// The tee (nav.baseline): both estimators get every measurement in order and
+// every estimate request at the same time; the flight software gets the
+// flying one's estimate.
+class RecordingNav final : public NavSource {
+ public:
+  explicit RecordingNav(double offset_m) : offset_m_(offset_m) {}
+  std::string name() const override { return "recording"; }
+  void Process(const Measurement& m) override {
+    seen.push_back(std::visit([](const auto& x) { return x.t.seconds(); }, m));
+  }
+  NavEstimate CalcEstimate(double t_s) override {
+    asked.push_back(t_s);
+    NavEstimate e;
+    e.t_s = t_s;
+    e.valid = true;
+    e.p_MB_M = Eigen::Vector3d::Constant(offset_m_);
+    return e;
+  }
+  std::vector<double> seen, asked;
+
+ private:
+  double offset_m_;
+};
+
+TEST(NavTee, BothSeeEverythingAndTheFlyingOneFlies) {
+  RecordingNav flying(1.0), baseline(2.0);
+  NavTee tee(flying, baseline);
+  for (int i = 0; i < 5; ++i) {
+    AltimeterMeasurement a;
+    a.t = SimTime::FromSeconds(0.2 * i);
+    a.valid = true;
+    tee.Process(a);
+    const NavEstimate e = tee.CalcEstimate(0.2 * i + 0.1);
+    EXPECT_EQ(e.p_MB_M.x(), 1.0);
+    EXPECT_EQ(tee.last_baseline_estimate().p_MB_M.x(), 2.0);
+    EXPECT_EQ(tee.last_baseline_estimate().t_s, 0.2 * i + 0.1);
+  }
+  EXPECT_EQ(flying.seen, baseline.seen);
+  EXPECT_EQ(flying.asked, baseline.asked);
+  EXPECT_EQ(flying.seen.size(), 5u);
+  EXPECT_FALSE(tee.is_continuous());
 }
 
 }  // namespace

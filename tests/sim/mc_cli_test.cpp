@@ -85,6 +85,8 @@ TEST(McCli, CampaignWritesRunsSummaryAndPlots) {
   std::getline(in, header);
   EXPECT_EQ(header.rfind("run,seed,outcome,touchdown_e_m,touchdown_n_m,position_error_m,"
                          "vertical_speed_mps,horizontal_speed_mps,propellant_used_kg,nav_nees_mean,"
+                         "nav_position_error_m,nav_velocity_error_mps,baseline_nav_nees_mean,"
+                         "baseline_nav_position_error_m,baseline_nav_velocity_error_mps,"
                          "orbit.altitude_m,",
                          0),
             0u)
