@@ -67,5 +67,38 @@ TEST(ClosedLoopTrn, LsamLandsOnTheFixes) {
   EXPECT_GE(frames, trn["accepted"].get<long>());
 }
 
+// The same loop on the sliding-window smoother
+// (closed_loop_lsam_trn_smoother.yaml), the EKF beside it on the same
+// measurements: the smoother takes the fixes and lands within metres (measured
+// 1.6 m navigation, 1.0 m landing error, 29 of 29 fixes accepted); the EKF is
+// offered every fix too.
+TEST(ClosedLoopTrn, SmootherLandsOnTheFixesWithTheEkfBeside) {
+  const fs::path dir = testing::MakeTempDir("closed_loop_trn_smoother");
+  const std::string scenario =
+      (testing::SourceDir() / "data/scenarios/closed_loop_lsam_trn_smoother.yaml").string();
+  const auto r =
+      testing::RunCli("run " + scenario + " --out " + dir.string() + " --no-plots --progress-s 0");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json s = nlohmann::json::parse(ReadTextFile(dir / "summary.json"));
+  EXPECT_EQ(s["outcome"], "landed") << s["reason"];
+  const nlohmann::json& nav = s["nav"];
+  EXPECT_EQ(nav["estimator"], "smoother");
+  ASSERT_TRUE(nav["updates"].contains("trn")) << nav.dump();
+  const nlohmann::json& trn = nav["updates"]["trn"];
+  EXPECT_GE(trn["accepted"].get<long>(), 20);
+  EXPECT_LT(nav["touchdown_position_error_m"].get<double>(), 10.0);
+  EXPECT_LT(nav["touchdown_velocity_error_mps"].get<double>(), 0.3);
+  EXPECT_LT(s["touchdown"]["position_error_m"].get<double>(), 10.0);
+  ASSERT_TRUE(nav.contains("baseline"));
+  const nlohmann::json& b = nav["baseline"];
+  EXPECT_EQ(b["estimator"], "ekf");
+  ASSERT_TRUE(b["updates"].contains("trn"));
+  auto offered = [](const nlohmann::json& c) {
+    return c["accepted"].get<long>() + c["rejected"].get<long>() + c["invalid"].get<long>();
+  };
+  EXPECT_EQ(offered(b["updates"]["trn"]), offered(trn));
+  EXPECT_TRUE(fs::exists(dir / "nav" / "baseline_estimate.csv"));
+}
+
 }  // namespace
 }  // namespace trnsim
