@@ -5,6 +5,7 @@
 
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 #include <string>
 
 #include "apps/commands.h"
@@ -47,6 +48,10 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "trnsim: %s\n", e.what());
     return 2;
   } catch (const trnsim::apps::UsageError& e) {
+    std::fprintf(stderr, "trnsim: %s\n", e.what());
+    return 2;
+  } catch (const std::filesystem::filesystem_error& e) {
+    // A path the system refuses (a name too long, no permission): bad input.
     std::fprintf(stderr, "trnsim: %s\n", e.what());
     return 2;
   } catch (const std::exception& e) {

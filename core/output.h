@@ -39,6 +39,12 @@ void WriteFileAtomically(const std::filesystem::path& path, std::string_view con
 /// Renames a finished temporary file onto `path` (same folder); throws DataError.
 void CommitFile(const std::filesystem::path& partial, const std::filesystem::path& path);
 
+/// Whether `path` exists, never throwing: a path the system refuses (a name
+/// too long, a loop of links, no permission on a folder) counts as missing,
+/// so a reader reports it as its own missing-file error. (The throwing
+/// std::filesystem::exists would escape as a filesystem_error.)
+bool PathExists(const std::filesystem::path& path);
+
 /// Reads a whole text file; throws DataError naming the path when it cannot.
 std::string ReadTextFile(const std::filesystem::path& path);
 

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "core/errors.h"
+#include "core/output.h"
 #include "env/gravity_field.h"
 #include "env/gravity_sh.h"
 #include "env/moon.h"
@@ -23,7 +24,7 @@ std::unique_ptr<GravityModel> MakeGravityModel(const std::string& spec, int degr
   }
   if (spec.empty()) throw ConfigError("", 0, "gravity.model", "empty gravity model name");
   const std::filesystem::path path(spec);
-  if (!std::filesystem::exists(path)) {
+  if (!PathExists(path)) {
     throw DataError(path, "gravity model is neither 'point-mass', 'builtin' nor an existing file");
   }
   const SphericalHarmonicCoefficients k = ReadGravityCoefficients(path);

@@ -114,7 +114,7 @@ ScenarioConfig LoadScenario(const ConfigNode& root) {
       s.vehicle = LoadVehicleConfig(root.Child("vehicle"));
     } else {
       root.ReadPath("vehicle", &s.vehicle_path);
-      if (!std::filesystem::exists(s.vehicle_path)) {
+      if (!PathExists(s.vehicle_path)) {
         root.Fail("vehicle", "vehicle file " + s.vehicle_path.string() + " does not exist");
       }
       s.vehicle = LoadVehicleFile(s.vehicle_path);
@@ -141,7 +141,7 @@ ScenarioConfig LoadScenario(const ConfigNode& root) {
     } else {
       std::filesystem::path p;
       g.ReadPath("model", &p);
-      if (!std::filesystem::exists(p)) {
+      if (!PathExists(p)) {
         g.Fail("model",
                "gravity file " + p.string() +
                    " does not exist (the real data lives in ../shared/data/moon beside the "

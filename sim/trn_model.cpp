@@ -212,7 +212,7 @@ class TrnModel final : public ScheduledModel {
       const std::filesystem::path dir =
           cfg_.map_cache.empty() ? std::filesystem::path()
                                  : cfg_.map_cache / fmt::format("{}_map{}_{}m", name_, i, s.gsd_m);
-      if (!dir.empty() && std::filesystem::exists(dir / "map.json")) {
+      if (!dir.empty() && PathExists(dir / "map.json")) {
         trn::MapDatabase cached = trn::ReadMapDatabase(dir);
         const trn::MapConfig& cc = cached.config();
         if (std::abs(cc.center_lat_rad - mc.center_lat_rad) < 1e-12 &&

@@ -211,7 +211,7 @@ void WriteMapDatabase(const MapDatabase& map, const std::filesystem::path& dir) 
 
 MapDatabase ReadMapDatabase(const std::filesystem::path& dir) {
   const auto json_path = dir / "map.json";
-  if (!std::filesystem::exists(json_path)) throw DataError(json_path, "no map.json (not a MAPDIR)");
+  if (!PathExists(json_path)) throw DataError(json_path, "no map.json (not a MAPDIR)");
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(ReadTextFile(json_path));

@@ -21,6 +21,7 @@
 
 #include "core/errors.h"
 #include "core/memory.h"
+#include "core/output.h"
 #include "render/image_io.h"
 
 namespace trnsim::trn {
@@ -357,7 +358,7 @@ std::string RegistrationResult::ToJson() const {
 }
 
 GrayImage LoadGrayImage(const std::filesystem::path& path) {
-  if (!std::filesystem::exists(path)) throw DataError(path, "no such image");
+  if (!PathExists(path)) throw DataError(path, "no such image");
   // Only PNG, TIFF and binary PGM/PPM reach a decoder: OpenCV picks one of
   // its dozen (DICOM, JPEG 2000, OpenEXR, ...) from the first bytes.
   if (SniffImageFormat(path) == ImageFormat::kUnknown) {

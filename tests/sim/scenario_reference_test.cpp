@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include <string>
+#include <tuple>
 
 #include "core/config.h"
 #include "core/errors.h"
@@ -49,6 +50,35 @@ TEST(ScenarioReference, BadReferenceNamesTheKey) {
   } catch (const ConfigError& e) {
     EXPECT_EQ(e.key(), "reference.landed_mass_kg");
   }
+}
+
+// A path the system refuses (here a file name longer than NAME_MAX) is a
+// missing file naming the key, not a filesystem_error escaping the reader
+// (found by fuzz_config; the input is in fuzz/corpus/config).
+TEST(ScenarioReference, UnusablePathsAreMissingFilesNamingTheKey) {
+  const std::string long_name(300, 'x');
+  const std::string nominal =
+      ReadTextFile(testing::SourceDir() / "data/scenarios/nominal_lsam.yaml");
+  for (const auto& [from, to, key] :
+       {std::tuple<std::string, std::string, std::string>{"../vehicles/lsam.yaml",
+                                                          long_name + ".yaml", "vehicle"},
+        {"gravity: {model: builtin}", "gravity: {model: " + long_name + ".cof}",
+         "gravity.model"}}) {
+    std::string text = nominal;
+    const size_t at = text.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    text.replace(at, from.size(), to);
+    try {
+      (void)LoadScenario(
+          ConfigNode::LoadString(text, "s.yaml", testing::SourceDir() / "data/scenarios"));
+      ADD_FAILURE() << "no error for " << key;
+    } catch (const ConfigError& e) {
+      EXPECT_EQ(e.key(), key);
+      EXPECT_NE(std::string(e.what()).find("does not exist"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_FALSE(PathExists(std::filesystem::path("/tmp") / long_name));
+  EXPECT_TRUE(PathExists(testing::SourceDir() / "data/scenarios/nominal_lsam.yaml"));
 }
 
 TEST(ScenarioReference, ResolvedConfigKeepsTheReferenceAndFullProceduralSettings) {
