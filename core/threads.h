@@ -9,9 +9,17 @@
 // the campaign is parallel across runs, and a run that also spread over every
 // core would only contend with its neighbours.
 
+#include <functional>
+
 namespace trnsim {
 
 /// The thread count described above; always >= 1.
 int CalcAvailableThreads();
+
+/// Calls body(i) once for every i in [0, n), on min(threads, n) threads (the
+/// calling thread among them), which take the indices from a shared counter;
+/// returns when every call has returned. For loops whose items (rows, tiles)
+/// each write their own output, so the result does not depend on `threads`.
+void ParallelFor(int n, int threads, const std::function<void(int)>& body);
 
 }  // namespace trnsim

@@ -231,8 +231,8 @@ std::string Ekf::CalcRangeToMap(const Eigen::Vector3d& p, const Eigen::Vector3d&
 
 void Ekf::ProcessAltimeter(const AltimeterMeasurement& m) {
   if (!initialized_) return;
-  if (!m.valid || !std::isfinite(m.range_m)) {
-    RecordInvalid("altimeter", m, "invalid");
+  if (const std::string why = navmodel::DescribeUnusable(m); !why.empty()) {
+    RecordInvalid("altimeter", m, why);
     return;
   }
   PropagateTo(m.t.seconds());
@@ -255,8 +255,8 @@ void Ekf::ProcessAltimeter(const AltimeterMeasurement& m) {
 
 void Ekf::ProcessVelocimeter(const VelocimeterMeasurement& m) {
   if (!initialized_) return;
-  if (!m.valid || !m.v_enu_mps.allFinite()) {
-    RecordInvalid("velocimeter", m, "invalid");
+  if (const std::string why = navmodel::DescribeUnusable(m); !why.empty()) {
+    RecordInvalid("velocimeter", m, why);
     return;
   }
   PropagateTo(m.t.seconds());
@@ -266,12 +266,8 @@ void Ekf::ProcessVelocimeter(const VelocimeterMeasurement& m) {
 
 void Ekf::ProcessTrnFix(const TrnFixMeasurement& m) {
   if (!initialized_) return;
-  if (!m.valid || !m.p_MS_M.allFinite()) {
-    RecordInvalid("trn", m, m.reason.empty() ? "invalid" : m.reason);
-    return;
-  }
-  if (!m.cov_p_M.allFinite()) {
-    RecordInvalid("trn", m, "fix without a covariance");
+  if (const std::string why = navmodel::DescribeUnusable(m); !why.empty()) {
+    RecordInvalid("trn", m, why);
     return;
   }
   PropagateTo(m.t.seconds());

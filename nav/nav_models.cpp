@@ -121,6 +121,20 @@ Linearization<1> LinearizeAltimeter(const NavFilterConfig& config, const Terrain
   return out;
 }
 
+std::string DescribeUnusable(const AltimeterMeasurement& m) {
+  return m.valid && std::isfinite(m.range_m) ? "" : "invalid";
+}
+
+std::string DescribeUnusable(const VelocimeterMeasurement& m) {
+  return m.valid && m.v_enu_mps.allFinite() ? "" : "invalid";
+}
+
+std::string DescribeUnusable(const TrnFixMeasurement& m) {
+  if (!m.valid || !m.p_MS_M.allFinite()) return m.reason.empty() ? "invalid" : m.reason;
+  if (!m.cov_p_M.allFinite()) return "fix without a covariance";
+  return "";
+}
+
 Linearization<3> LinearizeVelocimeter(const StateVector& x, const VelocimeterMeasurement& m) {
   Linearization<3> out;
   const Ellipsoid& E = Ellipsoid::Moon();

@@ -41,6 +41,13 @@ std::string CalcRangeToMap(const TerrainSource& map, const Eigen::Vector3d& p_MB
                            double* range_m, Eigen::Vector3d* normal_M,
                            double* roughness_m = nullptr);
 
+/// Why a measurement cannot enter an update, or "" when it can: a dropout
+/// (valid = false), a non-finite value, a fix without a covariance. Both
+/// estimators record it as an invalid update with this reason.
+std::string DescribeUnusable(const AltimeterMeasurement& m);
+std::string DescribeUnusable(const VelocimeterMeasurement& m);
+std::string DescribeUnusable(const TrnFixMeasurement& m);
+
 /// The altimeter's slant range at the state x with position covariance P_pos
 /// (the plane is fitted over its horizontal 1-sigmas); `dt_since_last_s` is
 /// the time since the previous altimeter update (0 for the first), which sets

@@ -793,8 +793,8 @@ struct Smoother::Impl {
 
   void ProcessAltimeter(const AltimeterMeasurement& m) {
     if (!initialized) return;
-    if (!m.valid || !std::isfinite(m.range_m)) {
-      RecordInvalid("altimeter", m, "invalid");
+    if (const std::string why = nm::DescribeUnusable(m); !why.empty()) {
+      RecordInvalid("altimeter", m, why);
       return;
     }
     const double t = m.t.seconds();
@@ -828,8 +828,8 @@ struct Smoother::Impl {
 
   void ProcessVelocimeter(const VelocimeterMeasurement& m) {
     if (!initialized) return;
-    if (!m.valid || !m.v_enu_mps.allFinite()) {
-      RecordInvalid("velocimeter", m, "invalid");
+    if (const std::string why = nm::DescribeUnusable(m); !why.empty()) {
+      RecordInvalid("velocimeter", m, why);
       return;
     }
     Place pl = Locate(m.t.seconds());
@@ -844,12 +844,8 @@ struct Smoother::Impl {
 
   void ProcessTrnFix(const TrnFixMeasurement& m) {
     if (!initialized) return;
-    if (!m.valid || !m.p_MS_M.allFinite()) {
-      RecordInvalid("trn", m, m.reason.empty() ? "invalid" : m.reason);
-      return;
-    }
-    if (!m.cov_p_M.allFinite()) {
-      RecordInvalid("trn", m, "fix without a covariance");
+    if (const std::string why = nm::DescribeUnusable(m); !why.empty()) {
+      RecordInvalid("trn", m, why);
       return;
     }
     Place pl = Locate(m.t.seconds());

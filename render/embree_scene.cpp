@@ -533,36 +533,25 @@ void EmbreeScene::Impl::Build(std::vector<std::vector<double>> heights) {
                                                               RTC_FORMAT_FLOAT3, 3 * sizeof(float),
                                                               static_cast<size_t>(t.nr) * t.nc));
   }
-  std::atomic<size_t> next_tile{0};
-  auto fill_tiles = [&] {
-    for (size_t i = next_tile++; i < tiles.size(); i = next_tile++) {
-      const Tile& t = tiles[i];
-      const Layer& L = layers[t.layer];
-      for (int r = 0; r < t.nr; ++r) {
-        for (int c = 0; c < t.nc; ++c) {
-          const int R = t.r0 + r, C = t.c0 + c;
-          const double hh = L.h[L.idx(R, C)];
-          const double hv = std::isfinite(hh) ? hh : fill[t.layer];
-          const double nh = L.n_lat[R] + hv;
-          const Eigen::Vector3d p(nh * L.cos_lat[R] * L.cos_lon[C],
-                                  nh * L.cos_lat[R] * L.sin_lon[C],
-                                  (L.n_lat[R] * (1.0 - e2) + hv) * L.sin_lat[R]);
-          const Eigen::Vector3d q = p - p_MG_M;  // double, then float
-          float* out = vertices[i] + 3 * (static_cast<size_t>(r) * t.nc + c);
-          out[0] = static_cast<float>(q.x());
-          out[1] = static_cast<float>(q.y());
-          out[2] = static_cast<float>(q.z());
-        }
+  ParallelFor(static_cast<int>(tiles.size()), CalcAvailableThreads(), [&](int i) {
+    const Tile& t = tiles[i];
+    const Layer& L = layers[t.layer];
+    for (int r = 0; r < t.nr; ++r) {
+      for (int c = 0; c < t.nc; ++c) {
+        const int R = t.r0 + r, C = t.c0 + c;
+        const double hh = L.h[L.idx(R, C)];
+        const double hv = std::isfinite(hh) ? hh : fill[t.layer];
+        const double nh = L.n_lat[R] + hv;
+        const Eigen::Vector3d p(nh * L.cos_lat[R] * L.cos_lon[C], nh * L.cos_lat[R] * L.sin_lon[C],
+                                (L.n_lat[R] * (1.0 - e2) + hv) * L.sin_lat[R]);
+        const Eigen::Vector3d q = p - p_MG_M;  // double, then float
+        float* out = vertices[i] + 3 * (static_cast<size_t>(r) * t.nc + c);
+        out[0] = static_cast<float>(q.x());
+        out[1] = static_cast<float>(q.y());
+        out[2] = static_cast<float>(q.z());
       }
     }
-  };
-  {
-    std::vector<std::thread> pool;
-    const int nthreads = std::min<int>(CalcAvailableThreads(), static_cast<int>(tiles.size()));
-    for (int i = 1; i < nthreads; ++i) pool.emplace_back(fill_tiles);
-    fill_tiles();
-    for (std::thread& th : pool) th.join();
-  }
+  });
   for (size_t i = 0; i < tiles.size(); ++i) {
     Tile& t = tiles[i];
     RTCGeometry geom = geoms[i];
@@ -956,20 +945,13 @@ EmbreeScene::EmbreeScene(const TerrainSource& terrain, std::vector<SceneLayer> l
     const GeoGrid& g = layers[k].grid;
     std::vector<double>& h = heights[k];
     h.resize(static_cast<size_t>(g.rows) * g.cols);
-    std::atomic<int> next_row{0};
-    auto work = [&] {
-      for (int r = next_row++; r < g.rows; r = next_row++) {
-        const double lat = g.lat_of_row(r);
-        for (int c = 0; c < g.cols; ++c) {
-          h[static_cast<size_t>(r) * g.cols + c] =
-              terrain.CalcHeight(lat, WrapLongitude(g.lon_of_col(c)));
-        }
+    ParallelFor(g.rows, static_cast<int>(nthreads), [&](int r) {
+      const double lat = g.lat_of_row(r);
+      for (int c = 0; c < g.cols; ++c) {
+        h[static_cast<size_t>(r) * g.cols + c] =
+            terrain.CalcHeight(lat, WrapLongitude(g.lon_of_col(c)));
       }
-    };
-    std::vector<std::thread> pool;
-    for (unsigned i = 1; i < nthreads; ++i) pool.emplace_back(work);
-    work();
-    for (std::thread& th : pool) th.join();
+    });
   }
   impl_->stats.sample_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

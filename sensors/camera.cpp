@@ -4,13 +4,11 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cctype>
 #include <cmath>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
-#include <thread>
 #include <vector>
 
 #include "core/errors.h"
@@ -44,8 +42,7 @@ Eigen::Vector2d BrownConrady::Undistort(const Eigen::Vector2d& x_d) const {
     const double r2 = X * X + Y * Y;
     const double radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
     const double d_radial = k1 + r2 * (2.0 * k2 + 3.0 * k3 * r2);  // d radial / d r2
-    const Eigen::Vector2d r(X * radial + 2.0 * p1 * X * Y + p2 * (r2 + 2.0 * X * X) - x_d.x(),
-                            Y * radial + p1 * (r2 + 2.0 * Y * Y) + 2.0 * p2 * X * Y - x_d.y());
+    const Eigen::Vector2d r = Distort(x) - x_d;
     if (r.norm() < 1e-15) return x;
     const double off = 2.0 * X * Y * d_radial + 2.0 * p1 * X + 2.0 * p2 * Y;
     Eigen::Matrix2d J;
@@ -437,21 +434,12 @@ Camera::Camera(CameraConfig config, std::unique_ptr<SceneRenderer> renderer,
   }
   undistorted_.resize(static_cast<size_t>(K.width) * K.height);
   // Rows over the cores (each value depends on its pixel only).
-  std::atomic<int> next_row{0};
-  auto undistort_rows = [&] {
-    for (int v = next_row++; v < K.height; v = next_row++) {
-      for (int u = 0; u < K.width; ++u) {
-        undistorted_[static_cast<size_t>(v) * K.width + u] =
-            K.distortion.Undistort(Eigen::Vector2d((u - K.cx) / K.fx, (v - K.cy) / K.fy));
-      }
+  ParallelFor(K.height, CalcAvailableThreads(), [&](int v) {
+    for (int u = 0; u < K.width; ++u) {
+      undistorted_[static_cast<size_t>(v) * K.width + u] =
+          K.distortion.Undistort(Eigen::Vector2d((u - K.cx) / K.fx, (v - K.cy) / K.fy));
     }
-  };
-  std::vector<std::thread> pool;
-  for (int i = 1; i < std::min(CalcAvailableThreads(), K.height); ++i) {
-    pool.emplace_back(undistort_rows);
-  }
-  undistort_rows();
-  for (std::thread& th : pool) th.join();
+  });
   double u_min = 0, u_max = K.width - 1.0, v_min = 0, v_max = K.height - 1.0;
   auto visit = [&](int u, int v) {
     const Eigen::Vector2d& x = undistorted_[static_cast<size_t>(v) * K.width + u];
