@@ -29,8 +29,14 @@ template <typename A, typename B>
 std::filesystem::path SharedDataDir();
 /// The repository root (absolute).
 std::filesystem::path SourceDir();
-/// A fresh, empty temporary folder for this test (under the system temp dir).
+/// A fresh, empty temporary folder for this test (under the system temp dir),
+/// removed when the test ends without failing (a suite's or the program's own
+/// when the program passes); TRNSIM_KEEP_TEST_OUTPUT=1 keeps them all.
 std::filesystem::path MakeTempDir(const std::string& name);
+/// A fresh, empty temporary folder shared by the tests of this process (named
+/// with its pid, since CTest may run a file's tests in parallel processes),
+/// removed when the program passes.
+std::filesystem::path MakeProgramTempDir(const std::string& name);
 
 /// Result of running the trnsim CLI.
 struct CliResult {

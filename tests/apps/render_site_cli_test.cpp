@@ -18,7 +18,7 @@ namespace fs = std::filesystem;
 
 const fs::path& SiteDem() {
   static const fs::path dem = [] {
-    const fs::path dir = testing::MakeTempDir("render_site_dem");
+    const fs::path dir = testing::MakeProgramTempDir("render_site_dem");
     const testing::CliResult r =
         testing::RunCli("terrain generate " +
                         (testing::SourceDir() / "data/terrain/procedural_site.yaml").string() +

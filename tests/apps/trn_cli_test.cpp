@@ -2,8 +2,6 @@
 
 #include <gtest/gtest.h>
 
-#include <unistd.h>
-
 #include <cmath>
 #include <nlohmann/json.hpp>
 
@@ -41,7 +39,7 @@ class TrnCli : public ::testing::Test {
   static void SetUpTestSuite() {
     // One folder per process: CTest runs each test of this suite in its own
     // process, possibly at the same time.
-    dir_ = new std::filesystem::path(testing::MakeTempDir("trn_cli_" + std::to_string(::getpid())));
+    dir_ = new std::filesystem::path(testing::MakeProgramTempDir("trn_cli"));
     dem_ = new std::filesystem::path(MakeDem(*dir_));
     const testing::CliResult r = testing::RunCli(
         "trn map --terrain " + dem_->string() +

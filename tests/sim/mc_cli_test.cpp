@@ -41,7 +41,7 @@ std::string Quote(const fs::path& p) { return "'" + p.string() + "'"; }
 // test process flies its own (CTest runs the tests of this file in parallel).
 const fs::path& Reference() {
   static const fs::path dir = [] {
-    const fs::path d = testing::MakeTempDir("mc_reference");
+    const fs::path d = testing::MakeProgramTempDir("mc_reference");
     const testing::CliResult r =
         testing::RunCli("mc " + McScenario() + " --runs " + std::to_string(kRuns) + " --out " +
                         Quote(d) + " --threads 1");
