@@ -47,6 +47,7 @@ namespace {
 
 struct RenderArgs {
   std::string dem;
+  std::string terrain;
   std::string site;
   std::string pose;
   std::string camera = "data/sensors/nav_camera.yaml";
@@ -100,20 +101,53 @@ void CheckSunElevation(double sun_el_deg) {
   }
 }
 
+// The local layer a frame from X_MC needs: a square under the camera's
+// footprint (nadir, grown by a fifth) about the site, posts half the frame's
+// ground sample distance apart (env/world_detail.h draws the matching detail).
+LocalLayerSpec FrameLocalLayer(const CameraConfig& cfg, const Eigen::Vector3d& p_LC_L,
+                               double height_m) {
+  const double half_fov = 0.5 * cfg.fov_rad;
+  const double footprint =
+      height_m * std::tan(half_fov) * std::max(1.0, 1.0 * cfg.height / cfg.width);
+  const double gsd = 2.0 * height_m * std::tan(half_fov) / cfg.width;
+  return {std::hypot(p_LC_L.x(), p_LC_L.y()) + 1.2 * footprint, 0.5 * gsd};
+}
+
 void RenderSingle(const RenderArgs& a) {
-  if (a.pose.empty()) throw UsageError("--pose \"x y z roll pitch yaw\" is required with --dem");
+  if (a.pose.empty()) {
+    throw UsageError("--pose \"x y z roll pitch yaw\" is required with --dem or --terrain");
+  }
   if (a.out.empty()) throw UsageError("--out DIR is required");
   const Pose X_LC = ParseViewPose(a.pose);
   const ConfigNode camera_node = ConfigNode::LoadFile(ResolveShippedData(a.camera));
   CameraConfig cfg = LoadCameraConfig(camera_node);
-  std::unique_ptr<RasterTerrain> dem = LoadDem(a.dem);
-  const LandingFrame L = ResolveSite(*dem, a.dem, a.site);
+  std::unique_ptr<TerrainSource> terrain;
+  std::string terrain_path = a.dem;
+  std::string site = a.site;
+  const bool world = !a.terrain.empty();
+  if (world) {
+    terrain_path = a.terrain;
+    TerrainStackConfig tc;
+    try {
+      tc = LoadTerrainStackConfigFile(a.terrain);
+      terrain = MakeTerrainStack(tc);
+    } catch (const std::invalid_argument& e) {
+      throw ConfigError(a.terrain, 0, "terrain", e.what());
+    }
+    if (site.empty() && tc.has_site) {
+      site =
+          fmt::format("{:.12f},{:.12f}", tc.site_lat_rad * kRadToDeg, tc.site_lon_rad * kRadToDeg);
+    }
+  } else {
+    terrain = LoadDem(a.dem);
+  }
+  const LandingFrame L = ResolveSite(*terrain, terrain_path, site);
   const double lat = L.lat_rad(), lon = L.lon_rad();
   const Pose X_MC = L.X_ML() * X_LC;
   // Bad poses before the (costly) mesh build.
-  const double h = dem->CalcHeightAboveTerrain(X_MC.translation());
+  const double h = terrain->CalcHeightAboveTerrain(X_MC.translation());
   if (!std::isfinite(h)) {
-    throw ConfigError("--pose", 0, "pose", "the camera is outside the DEM's coverage");
+    throw ConfigError("--pose", 0, "pose", "the camera is outside the terrain's coverage");
   }
   if (h <= 0.0) {
     throw ConfigError("--pose", 0, "pose",
@@ -126,11 +160,28 @@ void RenderSingle(const RenderArgs& a) {
   spdlog::info(
       "render: {} ({:.3g} m posts), site ({:.5f}, {:.5f}) deg, camera {:.1f} m above "
       "the terrain",
-      dem->description(), dem->resolution_m(), lat * kRadToDeg, lon * kRadToDeg, h);
-  const CameraBackendChoice choice = ChooseRenderBackend(a.renderer, &cfg);
+      terrain->description(), terrain->resolution_m(), lat * kRadToDeg, lon * kRadToDeg, h);
+  std::string renderer = a.renderer;
+  if (world && renderer.empty()) renderer = "raycast";
+  const CameraBackendChoice choice = ChooseRenderBackend(renderer, &cfg);
   std::unique_ptr<EmbreeScene> scene;
-  const Camera camera(cfg, MakeRenderer(cfg, choice, camera_node, *dem, L, &scene), *dem, L,
-                      choice);
+  std::unique_ptr<SceneRenderer> backend;
+  if (world) {
+    // A world is drawn at the frame's resolution: its layers without a raster
+    // coarse (a million posts each), and a local layer under the footprint.
+    if (choice.backend != CameraBackend::kRayCast) {
+      throw UsageError("--terrain renders through the ray-cast camera (--renderer raycast)");
+    }
+    const LocalLayerSpec local = FrameLocalLayer(cfg, X_LC.translation(), h);
+    spdlog::info("render: local layer of +-{:.0f} m at {:.3g} m posts under the frame",
+                 local.half_width_m, local.spacing_m);
+    scene = std::make_unique<EmbreeScene>(
+        *terrain, PlanSceneLayers(*terrain, L, {local}, 0.25, 1'000'000, 16'000'000));
+    backend = MakeCameraRenderer(cfg, choice, *terrain, L, nullptr, scene.get());
+  } else {
+    backend = MakeRenderer(cfg, choice, camera_node, *terrain, L, &scene);
+  }
+  const Camera camera(cfg, std::move(backend), *terrain, L, choice);
   Rng rng = RngStreams(a.seed, 0).Stream(cfg.name);
   const CameraFrame f = camera.CalcFrame(X_MC, to_sun_M, SimTime::FromSeconds(a.time_s), &rng);
   if (!f.valid) {
@@ -211,6 +262,10 @@ void AddRenderCommand(CliCommand& app) {
   CliCommand* cmd = app.add_subcommand(
       "render", "Render camera frames (EGL or ray cast) of a DEM from a pose, or along a scenario");
   cmd->add_option("--dem", args->dem, "DEM (GeoTIFF, PDS, ISIS3) to render")->check_existing_file();
+  cmd->add_option("--terrain", args->terrain,
+                  "World to render (a `terrain:` stack YAML, e.g. data/terrain/world_nominal.yaml; "
+                  "ray cast, detail drawn at the frame's resolution)")
+      ->check_existing_file();
   cmd->add_option("--site", args->site, "Landing-frame origin LAT,LON [deg] (default: DEM centre)");
   cmd->add_option(
       "--pose", args->pose,
@@ -231,12 +286,18 @@ void AddRenderCommand(CliCommand& app) {
   cmd->add_option("--out", args->out, "Output folder")->required();
   cmd->callback([args] {
     if (!args->scenario.empty()) {
-      if (!args->dem.empty()) throw UsageError("give either --dem or --scenario, not both");
+      if (!args->dem.empty() || !args->terrain.empty()) {
+        throw UsageError("give one of --dem, --terrain or --scenario");
+      }
       RenderAlongScenario(*args);
       return;
     }
-    if (args->dem.empty())
-      throw UsageError("give --dem DEM (single frame) or --scenario S --times");
+    if (!args->dem.empty() && !args->terrain.empty()) {
+      throw UsageError("give either --dem or --terrain, not both");
+    }
+    if (args->dem.empty() && args->terrain.empty()) {
+      throw UsageError("give --dem DEM or --terrain WORLD (single frame) or --scenario S --times");
+    }
     RenderSingle(*args);
   });
 }

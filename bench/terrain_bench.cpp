@@ -1,7 +1,9 @@
 // Terrain benchmarks: DEM query throughput (bilinear, bicubic; LDEM_4 when
 // ../shared/data is present, else a synthetic global raster of the same
 // size), procedural-raster and stack queries, and procedural generation of a
-// 2 km x 2 km region at 1 m.
+// 2 km x 2 km region at 1 m; procedural detail (env/world_detail.h): a
+// 257 x 257 tile at levels 0 / 3 / 6 (0.1 / 0.8 / 6.4 m posts) of the nominal
+// world's detail on one core, and a cached query.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -14,6 +16,7 @@
 #include "env/dem.h"
 #include "env/procedural.h"
 #include "env/terrain_stack.h"
+#include "env/world_detail.h"
 
 namespace trnsim {
 namespace {
@@ -148,6 +151,61 @@ void BM_Generate2kmAt1mCratersOnly(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_Generate2kmAt1mCratersOnly)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+}  // namespace
+}  // namespace trnsim
+
+namespace trnsim {
+namespace {
+
+// data/terrain/world_nominal.yaml's detail layer.
+WorldDetailConfig NominalDetail() {
+  WorldDetailConfig c;
+  c.site_lon_rad = 23.5 * kDegToRad;
+  c.center_east_m = -250000.0;
+  c.size_east_m = 520000.0;
+  c.size_north_m = 40000.0;
+  c.finest_m = 0.1;
+  c.seed = 20261216;
+  c.craters.d_max_m = 120.0;
+  c.rocks.k = 0.02;
+  c.rocks.d_max_m = 2.0;
+  c.roughness.rms_m = 0.15;
+  c.roughness.reference_scale_m = 60.0;
+  return c;
+}
+
+// Posts per second of tile generation (a fresh tile each iteration: no cache).
+void BM_DetailTile(benchmark::State& state) {
+  const WorldDetail w(NominalDetail());
+  const int level = static_cast<int>(state.range(0));
+  const double s = w.LevelSpacing(level);
+  constexpr int n = WorldDetail::kTile + 1;
+  int64_t k = 0;
+  for (auto _ : state) {
+    const double x0 = static_cast<double>(k++) * WorldDetail::kTile * s;
+    benchmark::DoNotOptimize(w.Generate(x0, 0.0, s, n, n));
+  }
+  state.counters["posts_per_s"] = benchmark::Counter(
+      static_cast<double>(state.iterations()) * n * n, benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_DetailTile)->Arg(0)->Arg(3)->Arg(6)->Unit(benchmark::kMillisecond);
+
+// A query at 0.5 m spacing from warm tiles (bilinear in the level-2 tile).
+void BM_DetailCachedQuery(benchmark::State& state) {
+  const WorldDetailTerrain t(NominalDetail());
+  Rng rng(5);
+  const double lat0 = 0.0, lon0 = 23.5 * kDegToRad, span = 200.0 / 1738000.0;
+  for (int i = 0; i < 1000; ++i) {
+    benchmark::DoNotOptimize(
+        t.CalcHeightAt(lat0 + rng.Uniform(-span, span), lon0 + rng.Uniform(-span, span), 0.5));
+  }
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(
+        t.CalcHeightAt(lat0 + rng.Uniform(-span, span), lon0 + rng.Uniform(-span, span), 0.5));
+  }
+}
+BENCHMARK(BM_DetailCachedQuery);
 
 }  // namespace
 }  // namespace trnsim

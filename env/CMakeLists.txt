@@ -15,6 +15,7 @@ set(TRNSIM_ENV_TERRAIN_SOURCES
   geo_raster.cpp
   dem.cpp
   procedural.cpp
+  world_detail.cpp
   terrain_stack.cpp
   onboard_map.cpp
 )

@@ -97,6 +97,16 @@ class CraterProfileTable {
     const double gb = b[i0] + wr * (b[i0 + 1] - b[i0]);
     return ga + wt * (gb - ga);
   }
+  /// The two levels and the weight between them for a tau (for EvalAt).
+  void Locate(double tau, const double** a, const double** b, double* wt, bool* fresh) const {
+    const double ft = LevelOf(tau);
+    const int l0 = std::min(static_cast<int>(ft), kLevels - 2);
+    *wt = (std::clamp(tau, 0.0, kTauMax) - TauOf(l0)) / (TauOf(l0 + 1) - TauOf(l0));
+    *fresh = l0 == 0 && *wt == 0.0;
+    *a = g_[l0].data();
+    *b = g_[l0 + 1].data();
+  }
+  double dr() const { return dr_; }
   /// Radial fraction beyond which |g| < 1e-4 for any tau up to `tau`.
   double Extent(double tau) const {
     if (tau <= 0.0) return 1.5;
@@ -187,6 +197,30 @@ double CalcCraterRimHeight(double D) {
   return kRimToDepth * CalcCraterDepth(D);
 }
 
+double CalcCraterProfileNormalized(double r, double tau) {
+  return CraterProfileTable::Get().Eval(r, tau);
+}
+
+double CalcCraterExtent(double tau) { return CraterProfileTable::Get().Extent(tau); }
+
+CraterProfileLookup::CraterProfileLookup(double tau) {
+  const auto& t = CraterProfileTable::Get();
+  t.Locate(tau, &a_, &b_, &wt_, &fresh_);
+  dr_ = t.dr();
+}
+
+double CraterProfileLookup::operator()(double r) const {
+  constexpr int kNr = CraterProfileTable::kNr;
+  if (r >= CraterProfileTable::kRMax) return 0.0;
+  if (fresh_) return FreshNormalizedProfile(r);
+  const double fr = r / dr_;  // as Eval, for the same bits
+  const int i0 = std::min(static_cast<int>(fr), kNr - 2);
+  const double wr = fr - i0;
+  const double ga = a_[i0] + wr * (a_[i0 + 1] - a_[i0]);
+  const double gb = b_[i0] + wr * (b_[i0 + 1] - b_[i0]);
+  return ga + wt_ * (gb - ga);
+}
+
 double CalcCraterProfile(const Crater& crater, double r) {
   return crater.depth_m * CraterProfileTable::Get().Eval(r, crater.tau);
 }
@@ -197,6 +231,29 @@ double CalcExpectedCraterDensity(const CraterConfig& cfg, double lo, double hi) 
 }
 
 double CalcRockQ(double k) { return 1.79 + 0.152 / k; }
+
+double CalcCraterTau(const CraterConfig& c, double diameter_m, double v) {
+  const double R = 0.5 * diameter_m;
+  switch (c.degradation) {
+    case DegradationModel::kNone:
+      return 0.0;
+    case DegradationModel::kUniform:
+      return v * c.tau_max;
+    case DegradationModel::kAge:
+      return std::min(c.tau_max, v * c.kappa_t_m2 / (R * R));
+  }
+  return 0.0;
+}
+
+double DrawRockDiameter(Rng* rng, double d_min, double d_max, double q) {
+  // n(D) ~ exp(-q D) / D^2: propose from D^-2 on [d_min, d_max], accept with
+  // probability exp(-q (D - d_min)).
+  for (;;) {
+    const double u = rng->Uniform();
+    const double D = 1.0 / (1.0 / d_min - u * (1.0 / d_min - 1.0 / d_max));
+    if (rng->Uniform() < std::exp(-q * (D - d_min))) return D;
+  }
+}
 
 double CalcExpectedRockDensity(double k, double lo, double hi) {
   if (!(k > 0) || hi <= lo) return 0.0;
@@ -250,6 +307,82 @@ void ProceduralTerrainConfig::Validate() const {
   }
 }
 
+void LoadProceduralFeatureConfigs(const ConfigNode& node, CraterConfig* craters, RockConfig* rocks,
+                                  RoughnessConfig* roughness) {
+  const ConfigNode cr = node.Child("craters");
+  cr.Read("enabled", &craters->enabled);
+  cr.Read("sfd_k", &craters->sfd_k);
+  cr.CheckRange("sfd_k", craters->sfd_k, 0.0, 10.0);
+  cr.Read("sfd_exponent", &craters->sfd_exponent);
+  cr.CheckRange("sfd_exponent", craters->sfd_exponent, 0.0, 5.0, true);
+  cr.Read("d_min_m", &craters->d_min_m);
+  cr.CheckRange("d_min_m", craters->d_min_m, 0.0, 1e5);
+  cr.Read("d_max_m", &craters->d_max_m);
+  cr.CheckRange("d_max_m", craters->d_max_m, 0.0, 1e5, true);
+  if (craters->d_min_m > 0 && craters->d_max_m <= craters->d_min_m) {
+    cr.Fail("d_max_m", "must exceed d_min_m");
+  }
+  const ConfigNode deg = cr.Child("degradation");
+  std::string model = DegradationModelToString(craters->degradation);
+  deg.Read("model", &model);
+  try {
+    craters->degradation = StringToDegradationModel(model);
+  } catch (const std::invalid_argument& e) {
+    deg.Fail("model", e.what());
+  }
+  deg.Read("tau_max", &craters->tau_max);
+  deg.CheckRange("tau_max", craters->tau_max, 0.0, 0.5);
+  deg.Read("kappa_t_m2", &craters->kappa_t_m2);
+  deg.CheckRange("kappa_t_m2", craters->kappa_t_m2, 0.0, 1e12);
+  deg.Finish();
+  for (const ConfigNode& c : cr.Sequence("list")) {
+    CraterSpec s;
+    c.ReadRequired("diameter_m", &s.diameter_m);
+    c.CheckRange("diameter_m", s.diameter_m, 0.0, 1e5, true);
+    c.Read("x_m", &s.x_m);
+    c.Read("y_m", &s.y_m);
+    c.Read("tau", &s.tau);
+    c.CheckRange("tau", s.tau, 0.0, 0.5);
+    c.Finish();
+    craters->list.push_back(s);
+  }
+  cr.Finish();
+
+  const ConfigNode ro = node.Child("rocks");
+  ro.Read("enabled", &rocks->enabled);
+  ro.Read("k", &rocks->k);
+  ro.CheckRange("k", rocks->k, 0.0, 0.5);
+  ro.Read("d_min_m", &rocks->d_min_m);
+  ro.CheckRange("d_min_m", rocks->d_min_m, 0.0, 100.0);
+  ro.Read("d_max_m", &rocks->d_max_m);
+  ro.CheckRange("d_max_m", rocks->d_max_m, 0.0, 100.0, true);
+  if (rocks->d_min_m > 0 && rocks->d_max_m <= rocks->d_min_m) {
+    ro.Fail("d_max_m", "must exceed d_min_m");
+  }
+  ro.Read("height_ratio", &rocks->height_ratio);
+  ro.CheckRange("height_ratio", rocks->height_ratio, 0.0, 2.0, true);
+  std::string shape = RockShapeToString(rocks->shape);
+  ro.Read("shape", &shape);
+  try {
+    rocks->shape = StringToRockShape(shape);
+  } catch (const std::invalid_argument& e) {
+    ro.Fail("shape", e.what());
+  }
+  ro.Finish();
+
+  const ConfigNode rg = node.Child("roughness");
+  rg.Read("enabled", &roughness->enabled);
+  rg.Read("hurst", &roughness->hurst);
+  rg.CheckRange("hurst", roughness->hurst, 0.0, 1.0, true);
+  rg.Read("rms_m", &roughness->rms_m);
+  rg.CheckRange("rms_m", roughness->rms_m, 0.0, 1e4);
+  rg.Read("reference_scale_m", &roughness->reference_scale_m);
+  rg.CheckRange("reference_scale_m", roughness->reference_scale_m, 0.0, 1e6, true);
+  rg.Read("min_wavelength_m", &roughness->min_wavelength_m);
+  rg.CheckRange("min_wavelength_m", roughness->min_wavelength_m, 0.0, 1e6);
+  rg.Finish();
+}
+
 ProceduralTerrainConfig LoadProceduralTerrainConfig(const ConfigNode& node) {
   ProceduralTerrainConfig cfg;
   node.ReadDegrees("site_lat_deg", &cfg.site_lat_rad);
@@ -284,78 +417,7 @@ ProceduralTerrainConfig LoadProceduralTerrainConfig(const ConfigNode& node) {
   node.CheckRange("base_height_m", cfg.base_height_m, -2.0e4, 2.0e4);
   node.Read("seed", &cfg.seed);
 
-  const ConfigNode cr = node.Child("craters");
-  cr.Read("enabled", &cfg.craters.enabled);
-  cr.Read("sfd_k", &cfg.craters.sfd_k);
-  cr.CheckRange("sfd_k", cfg.craters.sfd_k, 0.0, 10.0);
-  cr.Read("sfd_exponent", &cfg.craters.sfd_exponent);
-  cr.CheckRange("sfd_exponent", cfg.craters.sfd_exponent, 0.0, 5.0, true);
-  cr.Read("d_min_m", &cfg.craters.d_min_m);
-  cr.CheckRange("d_min_m", cfg.craters.d_min_m, 0.0, 1e5);
-  cr.Read("d_max_m", &cfg.craters.d_max_m);
-  cr.CheckRange("d_max_m", cfg.craters.d_max_m, 0.0, 1e5, true);
-  if (cfg.craters.d_min_m > 0 && cfg.craters.d_max_m <= cfg.craters.d_min_m) {
-    cr.Fail("d_max_m", "must exceed d_min_m");
-  }
-  const ConfigNode deg = cr.Child("degradation");
-  std::string model = DegradationModelToString(cfg.craters.degradation);
-  deg.Read("model", &model);
-  try {
-    cfg.craters.degradation = StringToDegradationModel(model);
-  } catch (const std::invalid_argument& e) {
-    deg.Fail("model", e.what());
-  }
-  deg.Read("tau_max", &cfg.craters.tau_max);
-  deg.CheckRange("tau_max", cfg.craters.tau_max, 0.0, 0.5);
-  deg.Read("kappa_t_m2", &cfg.craters.kappa_t_m2);
-  deg.CheckRange("kappa_t_m2", cfg.craters.kappa_t_m2, 0.0, 1e12);
-  deg.Finish();
-  for (const ConfigNode& c : cr.Sequence("list")) {
-    CraterSpec s;
-    c.ReadRequired("diameter_m", &s.diameter_m);
-    c.CheckRange("diameter_m", s.diameter_m, 0.0, 1e5, true);
-    c.Read("x_m", &s.x_m);
-    c.Read("y_m", &s.y_m);
-    c.Read("tau", &s.tau);
-    c.CheckRange("tau", s.tau, 0.0, 0.5);
-    c.Finish();
-    cfg.craters.list.push_back(s);
-  }
-  cr.Finish();
-
-  const ConfigNode ro = node.Child("rocks");
-  ro.Read("enabled", &cfg.rocks.enabled);
-  ro.Read("k", &cfg.rocks.k);
-  ro.CheckRange("k", cfg.rocks.k, 0.0, 0.5);
-  ro.Read("d_min_m", &cfg.rocks.d_min_m);
-  ro.CheckRange("d_min_m", cfg.rocks.d_min_m, 0.0, 100.0);
-  ro.Read("d_max_m", &cfg.rocks.d_max_m);
-  ro.CheckRange("d_max_m", cfg.rocks.d_max_m, 0.0, 100.0, true);
-  if (cfg.rocks.d_min_m > 0 && cfg.rocks.d_max_m <= cfg.rocks.d_min_m) {
-    ro.Fail("d_max_m", "must exceed d_min_m");
-  }
-  ro.Read("height_ratio", &cfg.rocks.height_ratio);
-  ro.CheckRange("height_ratio", cfg.rocks.height_ratio, 0.0, 2.0, true);
-  std::string shape = RockShapeToString(cfg.rocks.shape);
-  ro.Read("shape", &shape);
-  try {
-    cfg.rocks.shape = StringToRockShape(shape);
-  } catch (const std::invalid_argument& e) {
-    ro.Fail("shape", e.what());
-  }
-  ro.Finish();
-
-  const ConfigNode rg = node.Child("roughness");
-  rg.Read("enabled", &cfg.roughness.enabled);
-  rg.Read("hurst", &cfg.roughness.hurst);
-  rg.CheckRange("hurst", cfg.roughness.hurst, 0.0, 1.0, true);
-  rg.Read("rms_m", &cfg.roughness.rms_m);
-  rg.CheckRange("rms_m", cfg.roughness.rms_m, 0.0, 1e4);
-  rg.Read("reference_scale_m", &cfg.roughness.reference_scale_m);
-  rg.CheckRange("reference_scale_m", cfg.roughness.reference_scale_m, 0.0, 1e6, true);
-  rg.Read("min_wavelength_m", &cfg.roughness.min_wavelength_m);
-  rg.CheckRange("min_wavelength_m", cfg.roughness.min_wavelength_m, 0.0, 1e6);
-  rg.Finish();
+  LoadProceduralFeatureConfigs(node, &cfg.craters, &cfg.rocks, &cfg.roughness);
 
   node.Finish();
   return cfg;
@@ -437,6 +499,47 @@ double GradientNoiseRms() {
 
 }  // namespace
 
+double CalcGradientNoise(uint64_t seed, double x, double y) { return GradientNoise(seed, x, y); }
+
+void CalcGradientNoiseRow(uint64_t seed, const double* x, const double* y, int n, double* out) {
+  // GradientNoise point by point, keeping the lattice cell's four gradients
+  // while the points stay in it, and flooring without libm (exact for
+  // |x| < 2^63): the same arithmetic, so the same bits.
+  const Gradients& G = Grad();
+  bool valid = false;
+  int64_t cx = 0, cy = 0;
+  int k[4] = {0, 0, 0, 0};
+  auto grad = [&](int64_t i, int64_t j) {
+    const uint64_t h = Mix64(seed ^ (static_cast<uint64_t>(i) * 0x9E3779B97F4A7C15ULL) ^
+                             (static_cast<uint64_t>(j) * 0xC2B2AE3D27D4EB4FULL));
+    return static_cast<int>(h >> 60);
+  };
+  for (int p = 0; p < n; ++p) {
+    int64_t ix = static_cast<int64_t>(x[p]), iy = static_cast<int64_t>(y[p]);
+    if (x[p] < static_cast<double>(ix)) --ix;
+    if (y[p] < static_cast<double>(iy)) --iy;
+    if (!valid || ix != cx || iy != cy) {
+      k[0] = grad(ix, iy);
+      k[1] = grad(ix + 1, iy);
+      k[2] = grad(ix, iy + 1);
+      k[3] = grad(ix + 1, iy + 1);
+      cx = ix;
+      cy = iy;
+      valid = true;
+    }
+    const double fx = x[p] - static_cast<double>(ix), fy = y[p] - static_cast<double>(iy);
+    const double n00 = G.gx[k[0]] * fx + G.gy[k[0]] * fy;
+    const double n10 = G.gx[k[1]] * (fx - 1.0) + G.gy[k[1]] * fy;
+    const double n01 = G.gx[k[2]] * fx + G.gy[k[2]] * (fy - 1.0);
+    const double n11 = G.gx[k[3]] * (fx - 1.0) + G.gy[k[3]] * (fy - 1.0);
+    const double u = Fade(fx), v = Fade(fy);
+    const double nx0 = n00 + u * (n10 - n00);
+    const double nx1 = n01 + u * (n11 - n01);
+    out[p] = nx0 + v * (nx1 - nx0);
+  }
+}
+double CalcGradientNoiseRms() { return GradientNoiseRms(); }
+
 // ---------------------------------------------------------------- generation
 
 namespace {
@@ -504,19 +607,7 @@ class Generator {
           cr.y_m = rng->Uniform(-0.5 * h, 0.5 * h);
           const double u = rng->Uniform();
           cr.diameter_m = std::pow(a - u * (a - b), -1.0 / c.sfd_exponent);
-          const double v = rng->Uniform();
-          const double R = 0.5 * cr.diameter_m;
-          switch (c.degradation) {
-            case DegradationModel::kNone:
-              cr.tau = 0.0;
-              break;
-            case DegradationModel::kUniform:
-              cr.tau = v * c.tau_max;
-              break;
-            case DegradationModel::kAge:
-              cr.tau = std::min(c.tau_max, v * c.kappa_t_m2 / (R * R));
-              break;
-          }
+          cr.tau = CalcCraterTau(c, cr.diameter_m, rng->Uniform());
           cr.depth_m = CalcCraterDepth(cr.diameter_m);
           cr.rim_height_m = CalcCraterRimHeight(cr.diameter_m);
           out_.craters.push_back(cr);
@@ -638,14 +729,7 @@ class Generator {
       Rock rk;
       rk.x_m = rng->Uniform(-0.5 * w, 0.5 * w);
       rk.y_m = rng->Uniform(-0.5 * h, 0.5 * h);
-      // n(D) ~ exp(-q D) / D^2: propose from D^-2 on [d_min, d_max], accept with
-      // probability exp(-q (D - d_min)).
-      double D = d_min;
-      for (;;) {
-        const double u = rng->Uniform();
-        D = 1.0 / (1.0 / d_min - u * (1.0 / d_min - 1.0 / d_max));
-        if (rng->Uniform() < std::exp(-q * (D - d_min))) break;
-      }
+      const double D = DrawRockDiameter(rng, d_min, d_max, q);
       rk.diameter_m = D;
       rk.height_m = rc.height_ratio * D;
       out_.rocks.push_back(rk);

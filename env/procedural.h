@@ -67,6 +67,7 @@
 namespace trnsim {
 
 class ConfigNode;
+class Rng;  // core/rng.h
 
 enum class DegradationModel { kNone, kUniform, kAge };
 std::string DegradationModelToString(DegradationModel m);
@@ -135,6 +136,10 @@ struct ProceduralTerrainConfig {
 /// site_lon_deg, size_m [east, north], resolution_m, base_height_m, seed,
 /// craters{...}, rocks{...}, roughness{...}); calls Finish() on every mapping.
 ProceduralTerrainConfig LoadProceduralTerrainConfig(const ConfigNode& node);
+/// Reads the `craters`, `rocks` and `roughness` mappings of `node` (each
+/// optional) into the given configs, checking ranges and naming the key.
+void LoadProceduralFeatureConfigs(const ConfigNode& node, CraterConfig* craters, RockConfig* rocks,
+                                  RoughnessConfig* roughness);
 /// Reads the file's top-level mapping as a ProceduralTerrainConfig.
 ProceduralTerrainConfig LoadProceduralTerrainConfigFile(const std::filesystem::path& path);
 
@@ -184,10 +189,39 @@ double CalcCraterDepth(double diameter_m);
 double CalcCraterRimHeight(double diameter_m);
 /// Depth/diameter of the small-crater trend (0.1 below 40 m, 0.196 D^0.01 above 400 m).
 double CalcCraterDepthRatio(double diameter_m);
+/// The profile normalised by the fresh depth, at radial fraction r and degradation tau.
+double CalcCraterProfileNormalized(double r, double tau);
+/// Radial fraction beyond which the profile of degradation up to tau is negligible
+/// (|g| < 1e-4; 1.5 for a fresh crater, at most 4).
+double CalcCraterExtent(double tau);
+/// The normalised profile of one degradation tau, with the table lookup done
+/// once: operator()(r) is CalcCraterProfileNormalized(r, tau) for posts of one crater.
+class CraterProfileLookup {
+ public:
+  explicit CraterProfileLookup(double tau);
+  double operator()(double r) const;
+
+ private:
+  const double* a_ = nullptr;
+  const double* b_ = nullptr;
+  double wt_ = 0.0, dr_ = 1.0;
+  bool fresh_ = true;
+};
+/// 2-D gradient noise (hashed lattice, quintic fade) and its RMS over the plane.
+double CalcGradientNoise(uint64_t seed, double x, double y);
+double CalcGradientNoiseRms();
+/// CalcGradientNoise at n points, bit for bit, faster for runs of nearby
+/// points (the posts of a row): out[i] = noise(seed, x[i], y[i]).
+void CalcGradientNoiseRow(uint64_t seed, const double* x, const double* y, int n, double* out);
 /// Height [m] at radial fraction r = dist / R of a crater with degradation tau.
 double CalcCraterProfile(const Crater& crater, double r);
 /// Expected number of craters per m^2 with diameter in [d_lo, d_hi].
 double CalcExpectedCraterDensity(const CraterConfig& cfg, double d_lo_m, double d_hi_m);
+/// Degradation tau of a crater of diameter D under the config's model, from a
+/// uniform variate v in [0, 1).
+double CalcCraterTau(const CraterConfig& c, double diameter_m, double v);
+/// A Golombek-Rapp rock diameter in [d_min, d_max] (rejection sampling).
+double DrawRockDiameter(Rng* rng, double d_min, double d_max, double q);
 /// Golombek-Rapp q for a given k.
 double CalcRockQ(double k);
 /// Expected rocks per m^2 with diameter in [d_lo, d_hi] (numerical integral).

@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 
+#include <limits>
 #include <string>
 
 #include "env/moon.h"
@@ -30,6 +31,20 @@ class TerrainSource {
   /// Outward unit normal of the surface, expressed in the local ENU frame at
   /// (lat, lon). The default differentiates CalcHeight over resolution_m().
   virtual Eigen::Vector3d CalcNormalEnu(double lat_rad, double lon_rad) const;
+  /// Height for a grid with posts `spacing_m` apart: sources with detail at
+  /// every scale leave out what such posts cannot hold (env/world_detail.h);
+  /// the default is CalcHeight.
+  virtual double CalcHeightAt(double lat_rad, double lon_rad, double spacing_m) const {
+    (void)spacing_m;
+    return CalcHeight(lat_rad, lon_rad);
+  }
+  /// Distance [m] from (lat, lon) to the edge of the coverage, for sources
+  /// whose coverage is not their lat/lon box (NaN: use bounds()).
+  virtual double CalcEdgeDistance_m(double lat_rad, double lon_rad) const {
+    (void)lat_rad;
+    (void)lon_rad;
+    return std::numeric_limits<double>::quiet_NaN();
+  }
   /// Whether (lat, lon) lies inside the source's coverage.
   virtual bool Covers(double lat_rad, double lon_rad) const = 0;
   /// Coverage.

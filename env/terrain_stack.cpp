@@ -62,6 +62,12 @@ void TerrainStack::AddLayer(std::unique_ptr<TerrainSource> layer, TerrainLayerOp
 
 double TerrainStack::CalcLayerWeight(int i, double lat, double lon) const {
   const Layer& l = layers_.at(i);
+  const double d_own = l.source->CalcEdgeDistance_m(lat, lon);
+  if (!std::isnan(d_own)) {
+    if (!(d_own > 0)) return 0.0;
+    const double t = std::min(1.0, d_own / l.options.blend_margin_m);
+    return t * t * t * (10.0 + t * (-15.0 + 6.0 * t));
+  }
   if (!l.source->Covers(lat, lon)) return 0.0;
   const GeoBox& b = l.box;
   if (b.global) return 1.0;
@@ -82,11 +88,15 @@ double TerrainStack::CalcLayerWeight(int i, double lat, double lon) const {
 }
 
 double TerrainStack::CalcHeight(double lat, double lon) const {
-  double h = base_->CalcHeight(lat, lon);
+  return CalcHeightAt(lat, lon, 0.0);
+}
+
+double TerrainStack::CalcHeightAt(double lat, double lon, double spacing_m) const {
+  double h = base_->CalcHeightAt(lat, lon, spacing_m);
   for (int i = 0; i < num_layers(); ++i) {
     const double w = CalcLayerWeight(i, lat, lon);
     if (w <= 0.0) continue;
-    const double hl = layers_[i].source->CalcHeight(lat, lon);
+    const double hl = layers_[i].source->CalcHeightAt(lat, lon, spacing_m);
     if (!std::isfinite(hl)) continue;
     if (layers_[i].options.mode == BlendMode::kAdd) {
       h += w * hl;
@@ -174,7 +184,8 @@ void ReadLayerOptions(const ConfigNode& n, TerrainLayerOptions* o) {
 }
 }  // namespace
 
-TerrainStackConfig LoadTerrainStackConfig(const ConfigNode& node) {
+TerrainStackConfig LoadTerrainStackConfig(const ConfigNode& node, bool has_default_site,
+                                          double default_lat, double default_lon) {
   TerrainStackConfig cfg;
   if (node.Has("site")) {
     const ConfigNode s = node.Child("site");
@@ -217,13 +228,26 @@ TerrainStackConfig LoadTerrainStackConfig(const ConfigNode& node) {
     lc.file = l.file();
     lc.line = l.line();
     lc.key = l.path();
-    const int kinds =
-        (l.Has("procedural") ? 1 : 0) + (l.Has("procedural_file") ? 1 : 0) + (l.Has("dem") ? 1 : 0);
+    const int kinds = (l.Has("procedural") ? 1 : 0) + (l.Has("procedural_file") ? 1 : 0) +
+                      (l.Has("dem") ? 1 : 0) + (l.Has("detail") ? 1 : 0);
     if (kinds != 1) {
       throw ConfigError(l.file(), l.line(), l.path(),
-                        "a layer needs exactly one of procedural, procedural_file or dem");
+                        "a layer needs exactly one of procedural, procedural_file, dem or detail");
     }
-    if (l.Has("dem")) {
+    if (l.Has("detail")) {
+      lc.kind = TerrainLayerConfig::Kind::kDetail;
+      lc.options.mode = BlendMode::kAdd;
+      const ConfigNode d = l.Child("detail");
+      if (!cfg.has_site && !has_default_site && !d.Has("site_lat_deg")) {
+        d.Fail("site_lat_deg", "a detail layer needs a site: terrain.site or its own site_lat_deg");
+      }
+      lc.detail = LoadWorldDetailConfig(d, cfg.has_site ? cfg.site_lat_rad : default_lat,
+                                        cfg.has_site ? cfg.site_lon_rad : default_lon);
+      lc.options.blend_margin_m =
+          lc.detail.blend_margin_m > 0
+              ? lc.detail.blend_margin_m
+              : 0.05 * std::min(lc.detail.size_east_m, lc.detail.size_north_m);
+    } else if (l.Has("dem")) {
       lc.kind = TerrainLayerConfig::Kind::kDem;
       lc.options.mode = BlendMode::kReplace;
       l.ReadPath("dem", &lc.dem.path);
@@ -241,6 +265,13 @@ TerrainStackConfig LoadTerrainStackConfig(const ConfigNode& node) {
       }
       const bool own_site = p.Has("site_lat_deg") || p.Has("site_lon_deg");
       lc.procedural = LoadProceduralTerrainConfig(p);
+      std::string interp = InterpolationToString(lc.procedural_interpolation);
+      l.Read("interpolation", &interp);
+      try {
+        lc.procedural_interpolation = StringToInterpolation(interp);
+      } catch (const std::invalid_argument& e) {
+        l.Fail("interpolation", e.what());
+      }
       if (!own_site && cfg.has_site) {
         lc.procedural.site_lat_rad = cfg.site_lat_rad;
         lc.procedural.site_lon_rad = cfg.site_lon_rad;
@@ -302,9 +333,11 @@ std::unique_ptr<TerrainStack> MakeTerrainStack(const TerrainStackConfig& cfg,
       auto dem = LoadDem(lc.dem);
       CheckSite(cfg, *dem, lc.dem.path, lc.file, lc.line, lc.key + ".dem");
       stack->AddLayer(std::move(dem), lc.options);
+    } else if (lc.kind == TerrainLayerConfig::Kind::kDetail) {
+      stack->AddLayer(std::make_unique<WorldDetailTerrain>(lc.detail), lc.options);
     } else {
       stack->AddLayer(
-          MakeProceduralTerrainSource(lc.procedural, Interpolation::kBilinear, progress),
+          MakeProceduralTerrainSource(lc.procedural, lc.procedural_interpolation, progress),
           lc.options);
     }
   }

@@ -27,9 +27,14 @@
 //         mode: add                             # default add for procedural
 //         blend_margin_m: 2000
 //       - procedural_file: procedural_site.yaml
+//         interpolation: bicubic                # default bilinear (faceted shading)
 //       - dem: local_dem.tif                    # default mode replace
 //         interpolation: bicubic
+//       - detail: {size_m: [40000, 400000], center_m: [0, -180000], finest_m: 0.1}
 // Procedural layers without their own site_lat_deg/site_lon_deg use `site`.
+// A `detail` layer (env/world_detail.h, default mode add) is evaluated where
+// and at the post spacing it is asked for; its blend weight uses the distance
+// to the edge of its plane rectangle, so it works at the poles.
 
 #include <filesystem>
 #include <memory>
@@ -40,6 +45,7 @@
 #include "env/dem.h"
 #include "env/procedural.h"
 #include "env/terrain.h"
+#include "env/world_detail.h"
 
 namespace trnsim {
 
@@ -82,6 +88,8 @@ class TerrainStack final : public TerrainSource {
   double resolution_m() const override;
   std::string description() const override;
 
+  /// Heights for posts `spacing_m` apart: each layer's CalcHeightAt.
+  double CalcHeightAt(double lat_rad, double lon_rad, double spacing_m) const override;
   /// The finest resolution of the layers with weight > 0 at (lat, lon).
   double CalcResolutionAt(double lat_rad, double lon_rad) const;
   /// Blend weight of layer i at (lat, lon) (0 outside, 1 in its interior).
@@ -106,9 +114,11 @@ class TerrainStack final : public TerrainSource {
 // ---- configuration ----
 
 struct TerrainLayerConfig {
-  enum class Kind { kProcedural, kDem };
+  enum class Kind { kProcedural, kDem, kDetail };
   Kind kind = Kind::kProcedural;
   ProceduralTerrainConfig procedural;
+  Interpolation procedural_interpolation = Interpolation::kBilinear;
+  WorldDetailConfig detail;
   DemConfig dem;
   TerrainLayerOptions options;
   // Where the layer was defined (for errors found when building the stack).
@@ -128,8 +138,12 @@ struct TerrainStackConfig {
   std::vector<TerrainLayerConfig> layers;
 };
 
-/// Reads a `terrain:` mapping (the node itself, not its parent).
-TerrainStackConfig LoadTerrainStackConfig(const ConfigNode& node);
+/// Reads a `terrain:` mapping (the node itself, not its parent). Detail layers
+/// without their own site take `terrain.site`, else the default site when
+/// one is given (a scenario's), else fail naming the key.
+TerrainStackConfig LoadTerrainStackConfig(const ConfigNode& node, bool has_default_site = false,
+                                          double default_lat_rad = 0.0,
+                                          double default_lon_rad = 0.0);
 /// Reads the `terrain:` mapping of a YAML file.
 TerrainStackConfig LoadTerrainStackConfigFile(const std::filesystem::path& path);
 

@@ -36,6 +36,7 @@ set(TRNSIM_FUZZ_SOURCES
   core/rng.cpp core/threads.cpp
   env/moon.cpp env/gravity_field.cpp env/gravity_builtin.cpp env/gravity_sh.cpp
   env/geo_raster.cpp env/terrain.cpp env/dem.cpp env/procedural.cpp env/terrain_stack.cpp
+  env/world_detail.cpp
   sensors/point_cloud_io.cpp sensors/lidar_common.cpp sensors/altimeter.cpp
   sensors/velocimeter.cpp sensors/imu.cpp sensors/laser_altimeter.cpp sensors/flash_lidar.cpp
   sensors/doppler_lidar.cpp sensors/camera.cpp

@@ -270,7 +270,9 @@ SceneLayer LayerForSource(const TerrainSource& src, const std::string& name,
 
 std::vector<SceneLayer> PlanSceneLayers(const TerrainSource& terrain, const LandingFrame& site,
                                         const std::vector<LocalLayerSpec>& local_layers,
-                                        double global_spacing_deg, int64_t max_posts_per_layer) {
+                                        double global_spacing_deg, int64_t max_posts_per_layer,
+                                        int64_t max_posts_local_layer) {
+  if (max_posts_local_layer <= 0) max_posts_local_layer = max_posts_per_layer;
   std::vector<SceneLayer> layers;
   const GeoBox b = terrain.bounds();
   if (const auto* stack = dynamic_cast<const TerrainStack*>(&terrain)) {
@@ -320,11 +322,11 @@ std::vector<SceneLayer> PlanSceneLayers(const TerrainSource& terrain, const Land
       g.rows = r1 - r0 + 1;
       g.cols = c1 - c0 + 1;
     }
-    if (static_cast<int64_t>(g.rows) * g.cols > max_posts_per_layer) {
+    if (static_cast<int64_t>(g.rows) * g.cols > max_posts_local_layer) {
       throw ConfigError("", 0, "scene.local_layers",
                         "local layer of " + std::to_string(g.rows) + " x " +
                             std::to_string(g.cols) + " posts exceeds the limit of " +
-                            std::to_string(max_posts_per_layer));
+                            std::to_string(max_posts_local_layer));
     }
     layers.push_back({"local", g, 0});
   }
@@ -945,11 +947,13 @@ EmbreeScene::EmbreeScene(const TerrainSource& terrain, std::vector<SceneLayer> l
     const GeoGrid& g = layers[k].grid;
     std::vector<double>& h = heights[k];
     h.resize(static_cast<size_t>(g.rows) * g.cols);
+    // Detail the layer's posts can hold (env/world_detail.h).
+    const double spacing_m = GridSpacing_m(g);
     ParallelFor(g.rows, static_cast<int>(nthreads), [&](int r) {
       const double lat = g.lat_of_row(r);
       for (int c = 0; c < g.cols; ++c) {
         h[static_cast<size_t>(r) * g.cols + c] =
-            terrain.CalcHeight(lat, WrapLongitude(g.lon_of_col(c)));
+            terrain.CalcHeightAt(lat, WrapLongitude(g.lon_of_col(c)), spacing_m);
       }
     });
   }

@@ -110,11 +110,14 @@ struct LocalLayerSpec {
 ///  - another source: its raster's native posts, or a grid over its bounds;
 ///  - a global source without a raster: a global grid every global_spacing_deg;
 /// then each local layer around `site` (clipped to the terrain's bounds).
-/// Layers without a raster are capped to `max_posts_per_layer` by coarsening.
+/// Layers without a raster are capped to `max_posts_per_layer` by coarsening;
+/// a local layer over `max_posts_local_layer` (<= 0: max_posts_per_layer) is
+/// a ConfigError.
 std::vector<SceneLayer> PlanSceneLayers(const TerrainSource& terrain, const LandingFrame& site,
                                         const std::vector<LocalLayerSpec>& local_layers,
                                         double global_spacing_deg = 0.25,
-                                        int64_t max_posts_per_layer = 16'000'000);
+                                        int64_t max_posts_per_layer = 16'000'000,
+                                        int64_t max_posts_local_layer = 0);
 
 /// Build statistics (also logged at info level).
 struct EmbreeSceneStats {

@@ -66,9 +66,11 @@ struct Post {
 };
 
 // NaN heights where the terrain has no value (outside its coverage or a hole).
-Post SamplePost(const TerrainSource& terrain, const LandingFrame& L, double e, double n) {
+// Heights for posts `spacing_m` apart (TerrainSource::CalcHeightAt).
+Post SamplePost(const TerrainSource& terrain, const LandingFrame& L, double e, double n,
+                double spacing_m) {
   const Geodetic g0 = L.GeodeticOfL(Eigen::Vector3d(e, n, 0.0));
-  const double h = terrain.CalcHeight(g0.lat_rad, g0.lon_rad);
+  const double h = terrain.CalcHeightAt(g0.lat_rad, g0.lon_rad, spacing_m);
   if (!std::isfinite(h)) {
     const double nan = std::numeric_limits<double>::quiet_NaN();
     return {Eigen::Vector3d::Constant(nan), Eigen::Vector3d::Constant(nan)};
@@ -238,7 +240,7 @@ TerrainMesh TerrainMesh::Build(const TerrainSource& terrain, const LandingFrame&
       for (int j = 0; j < nf; ++j) {
         for (int i = 0; i < nf; ++i) {
           Post& p = posts[static_cast<size_t>(j) * nf + i];
-          p = SamplePost(terrain, L, e_min + i * sf, n_min + j * sf);
+          p = SamplePost(terrain, L, e_min + i * sf, n_min + j * sf, sf);
           z_sum += p.p_L.z();
         }
       }
@@ -249,10 +251,10 @@ TerrainMesh TerrainMesh::Build(const TerrainSource& terrain, const LandingFrame&
       std::vector<std::vector<double>> z_edge(4, std::vector<double>(n0));
       for (int t = 0; t < n0; ++t) {
         const double u = t * s0;
-        z_edge[0][t] = SamplePost(terrain, L, e_min + u, n_min).p_L.z();
-        z_edge[1][t] = SamplePost(terrain, L, e_min + u, n_min + lay.tile_size).p_L.z();
-        z_edge[2][t] = SamplePost(terrain, L, e_min, n_min + u).p_L.z();
-        z_edge[3][t] = SamplePost(terrain, L, e_min + lay.tile_size, n_min + u).p_L.z();
+        z_edge[0][t] = SamplePost(terrain, L, e_min + u, n_min, s0).p_L.z();
+        z_edge[1][t] = SamplePost(terrain, L, e_min + u, n_min + lay.tile_size, s0).p_L.z();
+        z_edge[2][t] = SamplePost(terrain, L, e_min, n_min + u, s0).p_L.z();
+        z_edge[3][t] = SamplePost(terrain, L, e_min + lay.tile_size, n_min + u, s0).p_L.z();
         for (int e = 0; e < 4; ++e) complete = complete && std::isfinite(z_edge[e][t]);
       }
       if (!complete) continue;  // a hole or the coverage's edge: the tile is absent

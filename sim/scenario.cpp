@@ -164,7 +164,7 @@ ScenarioConfig LoadScenario(const ConfigNode& root) {
                          layer.Child("procedural").Has("site_lat_deg") ||
                          layer.Child("procedural").Has("site_lon_deg"));
     }
-    s.terrain = LoadTerrainStackConfig(t);
+    s.terrain = LoadTerrainStackConfig(t, true, s.site_lat_rad, s.site_lon_rad);
     if (s.terrain.has_site) {
       if (std::abs(s.terrain.site_lat_rad - s.site_lat_rad) > 1e-12 ||
           std::abs(WrapLongitude(s.terrain.site_lon_rad - s.site_lon_rad)) > 1e-12) {
@@ -349,30 +349,26 @@ std::string FormatDemOptions(const DemConfig& d) {
   return out;
 }
 
-std::string FormatProcedural(const ProceduralTerrainConfig& p, const std::string& indent) {
-  const CraterConfig& c = p.craters;
-  const RockConfig& r = p.rocks;
-  const RoughnessConfig& g = p.roughness;
-  std::string out;
-  out += fmt::format("{}site_lat_deg: {}\n{}site_lon_deg: {}\n", indent,
-                     FormatDegrees(p.site_lat_rad), indent, FormatDegrees(p.site_lon_rad));
-  out += fmt::format("{}size_m: [{}, {}]\n{}resolution_m: {}\n{}base_height_m: {}\n{}seed: {}\n",
-                     indent, FormatDouble(p.size_east_m), FormatDouble(p.size_north_m), indent,
-                     FormatDouble(p.resolution_m), indent, FormatDouble(p.base_height_m), indent,
-                     p.seed);
-  out += fmt::format(
+// The craters (with their explicit list when `with_list`), rocks and roughness.
+std::string FormatFeatures(const CraterConfig& c, const RockConfig& r, const RoughnessConfig& g,
+                           const std::string& indent, bool with_list) {
+  std::string out = fmt::format(
       "{}craters: {{enabled: {}, sfd_k: {}, sfd_exponent: {}, d_min_m: {}, d_max_m: {}, "
-      "degradation: {{model: {}, tau_max: {}, kappa_t_m2: {}}}, list: [",
+      "degradation: {{model: {}, tau_max: {}, kappa_t_m2: {}}}",
       indent, c.enabled ? "true" : "false", FormatDouble(c.sfd_k), FormatDouble(c.sfd_exponent),
       FormatDouble(c.d_min_m), FormatDouble(c.d_max_m), DegradationModelToString(c.degradation),
       FormatDouble(c.tau_max), FormatDouble(c.kappa_t_m2));
-  for (size_t i = 0; i < c.list.size(); ++i) {
-    const CraterSpec& k = c.list[i];
-    out += fmt::format("{}{{x_m: {}, y_m: {}, diameter_m: {}, tau: {}}}", i ? ", " : "",
-                       FormatDouble(k.x_m), FormatDouble(k.y_m), FormatDouble(k.diameter_m),
-                       FormatDouble(k.tau));
+  if (with_list) {
+    out += ", list: [";
+    for (size_t i = 0; i < c.list.size(); ++i) {
+      const CraterSpec& k = c.list[i];
+      out += fmt::format("{}{{x_m: {}, y_m: {}, diameter_m: {}, tau: {}}}", i ? ", " : "",
+                         FormatDouble(k.x_m), FormatDouble(k.y_m), FormatDouble(k.diameter_m),
+                         FormatDouble(k.tau));
+    }
+    out += "]";
   }
-  out += "]}\n";
+  out += "}\n";
   out += fmt::format(
       "{}rocks: {{enabled: {}, k: {}, d_min_m: {}, d_max_m: {}, height_ratio: {}, shape: {}}}\n",
       indent, r.enabled ? "true" : "false", FormatDouble(r.k), FormatDouble(r.d_min_m),
@@ -383,6 +379,30 @@ std::string FormatProcedural(const ProceduralTerrainConfig& p, const std::string
       indent, g.enabled ? "true" : "false", FormatDouble(g.hurst), FormatDouble(g.rms_m),
       FormatDouble(g.reference_scale_m), FormatDouble(g.min_wavelength_m));
   return out;
+}
+
+std::string FormatProcedural(const ProceduralTerrainConfig& p, const std::string& indent) {
+  std::string out;
+  out += fmt::format("{}site_lat_deg: {}\n{}site_lon_deg: {}\n", indent,
+                     FormatDegrees(p.site_lat_rad), indent, FormatDegrees(p.site_lon_rad));
+  out += fmt::format("{}size_m: [{}, {}]\n{}resolution_m: {}\n{}base_height_m: {}\n{}seed: {}\n",
+                     indent, FormatDouble(p.size_east_m), FormatDouble(p.size_north_m), indent,
+                     FormatDouble(p.resolution_m), indent, FormatDouble(p.base_height_m), indent,
+                     p.seed);
+  return out + FormatFeatures(p.craters, p.rocks, p.roughness, indent, true);
+}
+
+std::string FormatDetail(const WorldDetailConfig& d, const std::string& indent) {
+  std::string out;
+  out += fmt::format("{}site_lat_deg: {}\n{}site_lon_deg: {}\n", indent,
+                     FormatDegrees(d.site_lat_rad), indent, FormatDegrees(d.site_lon_rad));
+  out += fmt::format(
+      "{}center_m: [{}, {}]\n{}size_m: [{}, {}]\n{}finest_m: {}\n{}seed: {}\n{}cache_mb: {}\n"
+      "{}blend_margin_m: {}\n",
+      indent, FormatDouble(d.center_east_m), FormatDouble(d.center_north_m), indent,
+      FormatDouble(d.size_east_m), FormatDouble(d.size_north_m), indent, FormatDouble(d.finest_m),
+      indent, d.seed, indent, FormatDouble(d.cache_mb), indent, FormatDouble(d.blend_margin_m));
+  return out + FormatFeatures(d.craters, d.rocks, d.roughness, indent, false);
 }
 
 std::string FormatTerrain(const TerrainStackConfig& t) {
@@ -396,6 +416,12 @@ std::string FormatTerrain(const TerrainStackConfig& t) {
   for (const TerrainLayerConfig& l : t.layers) {
     if (l.kind == TerrainLayerConfig::Kind::kProcedural) {
       out += "    - procedural:\n" + FormatProcedural(l.procedural, "        ");
+      out += "      ";
+      if (l.procedural_interpolation != Interpolation::kBilinear) {  // the default stays implicit
+        out += "interpolation: " + InterpolationToString(l.procedural_interpolation) + "\n      ";
+      }
+    } else if (l.kind == TerrainLayerConfig::Kind::kDetail) {
+      out += "    - detail:\n" + FormatDetail(l.detail, "        ");
       out += "      ";
     } else {
       out += "    - dem: " + Quoted(l.dem.path) + "\n";

@@ -3,6 +3,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <mutex>
@@ -71,6 +72,23 @@ TempDirCleaner& Cleaner() {
 [[maybe_unused]] const bool kCleanerRegistered = (Cleaner(), true);
 
 }  // namespace
+
+double CalcCorrelation(const std::vector<double>& a, const std::vector<double>& b) {
+  double ma = 0, mb = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    ma += a[i];
+    mb += b[i];
+  }
+  ma /= static_cast<double>(a.size());
+  mb /= static_cast<double>(b.size());
+  double sab = 0, saa = 0, sbb = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    sab += (a[i] - ma) * (b[i] - mb);
+    saa += (a[i] - ma) * (a[i] - ma);
+    sbb += (b[i] - mb) * (b[i] - mb);
+  }
+  return sab / std::sqrt(saa * sbb);
+}
 
 std::filesystem::path SharedDataDir() { return TRNSIM_SHARED_DATA_DIR; }
 std::filesystem::path SourceDir() { return TRNSIM_SOURCE_DIR; }

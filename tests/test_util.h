@@ -7,6 +7,7 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 namespace trnsim::testing {
 
@@ -24,6 +25,9 @@ template <typename A, typename B>
                                        << a << "\nb =\n"
                                        << b;
 }
+
+/// Pearson correlation (normalised cross-correlation) of two equally long samples.
+double CalcCorrelation(const std::vector<double>& a, const std::vector<double>& b);
 
 /// ../shared/data (absolute).
 std::filesystem::path SharedDataDir();

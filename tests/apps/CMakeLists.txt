@@ -23,3 +23,6 @@ trnsim_add_test(trn_cli SOURCES trn_cli_test.cpp LIBS trnsim::render nlohmann_js
 # --- hda: frames of `trnsim lidar` into hazard maps ---
 trnsim_add_test(hda_cli SOURCES hda_cli_test.cpp LIBS trnsim::sensors trnsim::env nlohmann_json::nlohmann_json
   LABELS e2e)
+# --- a world with procedural detail: regions, features, frames at two heights ---
+trnsim_add_test(world_cli SOURCES world_cli_test.cpp LIBS trnsim::render trnsim::env
+  nlohmann_json::nlohmann_json LABELS e2e)

@@ -105,5 +105,36 @@ TEST(ScenarioReference, ResolvedConfigKeepsTheReferenceAndFullProceduralSettings
   EXPECT_TRUE(r.reference.has_value());
 }
 
+TEST(ScenarioReference, ResolvedConfigKeepsADetailLayerAndABicubicProceduralLayer) {
+  std::string text = ReadTextFile(testing::SourceDir() / "data/scenarios/nominal_lsam.yaml");
+  const std::string from = "        roughness: {rms_m: 2.0, reference_scale_m: 2000}\n";
+  const size_t at = text.find(from);
+  ASSERT_NE(at, std::string::npos);
+  text.insert(
+      at + from.size(),
+      "      interpolation: bicubic\n"
+      "    - detail: {size_m: [30000, 8000], center_m: [-9000, 0], finest_m: 0.2, seed: 9,\n"
+      "               craters: {d_max_m: 90}, roughness: {rms_m: 0.2}}\n");
+  const ScenarioConfig s =
+      LoadScenario(ConfigNode::LoadString(text, "s.yaml", testing::SourceDir() / "data/scenarios"));
+  ASSERT_EQ(s.terrain.layers.size(), 2u);
+  EXPECT_EQ(s.terrain.layers[0].procedural_interpolation, Interpolation::kBicubic);
+  const WorldDetailConfig& d = s.terrain.layers[1].detail;
+  EXPECT_EQ(d.site_lon_rad, s.site_lon_rad);  // the scenario's site
+  const std::string resolved = FormatResolvedScenario(s);
+  const ScenarioConfig r = LoadScenario(ConfigNode::LoadString(resolved, "resolved.yaml", "/"));
+  const std::string again = FormatResolvedScenario(r);  // the same but its first line (the file)
+  EXPECT_EQ(again.substr(again.find('\n')), resolved.substr(resolved.find('\n')));
+  ASSERT_EQ(r.terrain.layers.size(), 2u);
+  EXPECT_EQ(r.terrain.layers[0].procedural_interpolation, Interpolation::kBicubic);
+  const WorldDetailConfig& e = r.terrain.layers[1].detail;
+  EXPECT_EQ(e.center_east_m, -9000.0);
+  EXPECT_EQ(e.finest_m, 0.2);
+  EXPECT_EQ(e.seed, 9u);
+  EXPECT_EQ(e.craters.d_max_m, 90.0);
+  EXPECT_EQ(e.roughness.rms_m, 0.2);
+  EXPECT_EQ(r.terrain.layers[1].options.blend_margin_m, s.terrain.layers[1].options.blend_margin_m);
+}
+
 }  // namespace
 }  // namespace trnsim
