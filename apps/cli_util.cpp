@@ -8,6 +8,7 @@
 
 #include "apps/commands.h"
 #include "core/errors.h"
+#include "core/log.h"
 #include "render/scene_renderer.h"
 
 namespace trnsim::apps {
@@ -55,6 +56,33 @@ LandingFrame ResolveSite(const TerrainSource& dem, const std::string& dem_path,
                                           lat * kRadToDeg, lon * kRadToDeg));
   }
   return LandingFrame(lat, lon);
+}
+
+std::unique_ptr<TerrainStack> OpenWorld(const std::string& path, std::string* site) {
+  TerrainStackConfig tc;
+  std::unique_ptr<TerrainStack> world;
+  try {
+    tc = LoadTerrainStackConfigFile(path);
+    world = MakeTerrainStack(tc);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(path, 0, "terrain", e.what());
+  }
+  if (site && site->empty() && tc.has_site) {
+    *site =
+        fmt::format("{:.12f},{:.12f}", tc.site_lat_rad * kRadToDeg, tc.site_lon_rad * kRadToDeg);
+  }
+  return world;
+}
+
+std::vector<SceneLayer> PlanFrameScene(const TerrainSource& terrain, const LandingFrame& L,
+                                       const Eigen::Vector3d& p_LS_L, double height_m,
+                                       double half_fov_rad, int pixels_across) {
+  const double footprint = height_m * std::tan(half_fov_rad);
+  const double gsd = 2.0 * footprint / pixels_across;
+  const LocalLayerSpec local{std::hypot(p_LS_L.x(), p_LS_L.y()) + 1.2 * footprint, 0.5 * gsd};
+  spdlog::info("scene: a local layer of +-{:.0f} m at {:.3g} m posts under the frame",
+               local.half_width_m, local.spacing_m);
+  return PlanSceneLayers(terrain, L, {local}, 0.25, 1'000'000, 16'000'000);
 }
 
 Pose ParseViewPose(const std::string& pose) {

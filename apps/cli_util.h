@@ -2,12 +2,15 @@
 // Argument parsing shared by the trnsim commands that take a site and a pose
 // (`trnsim lidar`, `trnsim render`).
 
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "core/frames.h"
 #include "env/moon.h"
 #include "env/terrain.h"
+#include "env/terrain_stack.h"
+#include "render/embree_scene.h"
 
 namespace trnsim::apps {
 
@@ -20,6 +23,19 @@ std::vector<double> ParseNumbers(const std::string& text, const char* what, size
 /// site lies outside the DEM.
 LandingFrame ResolveSite(const TerrainSource& dem, const std::string& dem_path,
                          const std::string& site);
+
+/// A world: the stack of a `terrain:` YAML (a ConfigError naming the file on
+/// a bad one). When `site` is empty and the world has `terrain.site`, *site
+/// becomes it ("LAT,LON" in degrees).
+std::unique_ptr<TerrainStack> OpenWorld(const std::string& path, std::string* site = nullptr);
+
+/// Scene layers for one frame over a world: its layers without a raster kept
+/// to a million posts, and a local square about the site reaching past the
+/// sensor's nadir footprint by a fifth, with posts half its ground sample
+/// distance apart (half_fov_rad across pixels_across pixels).
+std::vector<SceneLayer> PlanFrameScene(const TerrainSource& terrain, const LandingFrame& L,
+                                       const Eigen::Vector3d& p_LS_L, double height_m,
+                                       double half_fov_rad, int pixels_across);
 
 /// X_LS from "x y z roll pitch yaw" (metres in L, ENU; degrees), in the
 /// convention of MakeViewPoseInL (render/scene_renderer.h).

@@ -53,6 +53,7 @@ namespace {
 
 struct LidarArgs {
   std::string dem;
+  std::string terrain;
   std::string site;
   std::string pose;
   std::string sensor = "data/sensors/flash_lidar.yaml";
@@ -85,11 +86,21 @@ void CheckSeesGround(const FlashLidar& lidar, const Pose& X_MS, const Eigen::Vec
 }
 
 void LidarSingle(const LidarArgs& a) {
-  if (a.pose.empty()) throw UsageError("--pose \"x y z roll pitch yaw\" is required with --dem");
+  if (a.pose.empty()) {
+    throw UsageError("--pose \"x y z roll pitch yaw\" is required with --dem or --terrain");
+  }
   const Pose X_LS = ParseViewPose(a.pose);
   const FlashLidarConfig cfg = LoadFlashLidarConfigFile(a.sensor);
-  std::unique_ptr<RasterTerrain> dem = LoadDem(a.dem);
-  const LandingFrame L = ResolveSite(*dem, a.dem, a.site);
+  const bool world = !a.terrain.empty();
+  std::string site = a.site;
+  const std::string terrain_path = world ? a.terrain : a.dem;
+  std::unique_ptr<TerrainSource> dem;
+  if (world) {
+    dem = OpenWorld(a.terrain, &site);
+  } else {
+    dem = LoadDem(a.dem);
+  }
+  const LandingFrame L = ResolveSite(*dem, terrain_path, site);
   const double lat = L.lat_rad(), lon = L.lon_rad();
   const Pose X_MS = L.X_ML() * X_LS;
   const Geodetic g_s = Ellipsoid::Moon().CalcGeodetic(X_MS.translation());
@@ -111,7 +122,10 @@ void LidarSingle(const LidarArgs& a) {
       "lidar: {} ({:.3g} m posts), site ({:.5f}, {:.5f}) deg, sensor {:.1f} m above the "
       "terrain",
       dem->description(), dem->resolution_m(), lat * kRadToDeg, lon * kRadToDeg, h);
-  const EmbreeScene scene(*dem, PlanSceneLayers(*dem, L, {}));
+  // A world is drawn at the frame's resolution (apps/cli_util.h).
+  const EmbreeScene scene(
+      *dem, world ? PlanFrameScene(*dem, L, X_LS.translation(), h, 0.5 * cfg.fov_x_rad, cfg.cols)
+                  : PlanSceneLayers(*dem, L, {}));
   if (scene.stats().hole_cells > 0) {
     spdlog::warn(
         "lidar: the DEM has {} cells with no data; pixels that land there return "
@@ -120,9 +134,9 @@ void LidarSingle(const LidarArgs& a) {
   }
   const FlashLidarFrame f = lidar.CalcFrameAt(X_MS, SimTime::FromSeconds(a.time_s), scene);
   if (f.valid_count() == 0) {
-    throw DataError(a.dem, fmt::format("no pixel returned: the terrain in view is beyond "
-                                       "max_range_m = {} m, outside the DEM or a hole",
-                                       cfg.max_range_m));
+    throw DataError(terrain_path, fmt::format("no pixel returned: the terrain in view is beyond "
+                                              "max_range_m = {} m, outside the DEM or a hole",
+                                              cfg.max_range_m));
   }
   FrameMetadata meta;
   meta.X_LS = X_LS;
@@ -177,6 +191,10 @@ void AddLidarCommand(CliCommand& app) {
   CliCommand* cmd = app.add_subcommand(
       "lidar", "Flash-LIDAR frames (Embree ray casting) of a DEM from a pose, or along a scenario");
   cmd->add_option("--dem", args->dem, "DEM (GeoTIFF, PDS, ISIS3)")->check_existing_file();
+  cmd->add_option("--terrain", args->terrain,
+                  "World (a `terrain:` stack YAML, e.g. data/terrain/world_nominal.yaml; detail "
+                  "drawn at the frame's resolution)")
+      ->check_existing_file();
   cmd->add_option("--site", args->site, "Landing-frame origin LAT,LON [deg] (default: DEM centre)");
   cmd->add_option("--pose", args->pose,
                   "Sensor pose X_LS \"x y z roll pitch yaw\" (m ENU, deg; zeros look straight "
@@ -190,12 +208,18 @@ void AddLidarCommand(CliCommand& app) {
   cmd->add_option("--out", args->out, "Output folder")->required();
   cmd->callback([args] {
     if (!args->scenario.empty()) {
-      if (!args->dem.empty()) throw UsageError("give either --dem or --scenario, not both");
+      if (!args->dem.empty() || !args->terrain.empty()) {
+        throw UsageError("give one of --dem, --terrain or --scenario");
+      }
       LidarAlongScenario(*args);
       return;
     }
-    if (args->dem.empty())
-      throw UsageError("give --dem DEM (single frame) or --scenario S --times");
+    if (!args->dem.empty() && !args->terrain.empty()) {
+      throw UsageError("give either --dem or --terrain, not both");
+    }
+    if (args->dem.empty() && args->terrain.empty()) {
+      throw UsageError("give --dem DEM or --terrain WORLD (single frame) or --scenario S --times");
+    }
     LidarSingle(*args);
   });
 }

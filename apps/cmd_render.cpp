@@ -101,18 +101,6 @@ void CheckSunElevation(double sun_el_deg) {
   }
 }
 
-// The local layer a frame from X_MC needs: a square under the camera's
-// footprint (nadir, grown by a fifth) about the site, posts half the frame's
-// ground sample distance apart (env/world_detail.h draws the matching detail).
-LocalLayerSpec FrameLocalLayer(const CameraConfig& cfg, const Eigen::Vector3d& p_LC_L,
-                               double height_m) {
-  const double half_fov = 0.5 * cfg.fov_rad;
-  const double footprint =
-      height_m * std::tan(half_fov) * std::max(1.0, 1.0 * cfg.height / cfg.width);
-  const double gsd = 2.0 * height_m * std::tan(half_fov) / cfg.width;
-  return {std::hypot(p_LC_L.x(), p_LC_L.y()) + 1.2 * footprint, 0.5 * gsd};
-}
-
 void RenderSingle(const RenderArgs& a) {
   if (a.pose.empty()) {
     throw UsageError("--pose \"x y z roll pitch yaw\" is required with --dem or --terrain");
@@ -127,17 +115,7 @@ void RenderSingle(const RenderArgs& a) {
   const bool world = !a.terrain.empty();
   if (world) {
     terrain_path = a.terrain;
-    TerrainStackConfig tc;
-    try {
-      tc = LoadTerrainStackConfigFile(a.terrain);
-      terrain = MakeTerrainStack(tc);
-    } catch (const std::invalid_argument& e) {
-      throw ConfigError(a.terrain, 0, "terrain", e.what());
-    }
-    if (site.empty() && tc.has_site) {
-      site =
-          fmt::format("{:.12f},{:.12f}", tc.site_lat_rad * kRadToDeg, tc.site_lon_rad * kRadToDeg);
-    }
+    terrain = OpenWorld(a.terrain, &site);
   } else {
     terrain = LoadDem(a.dem);
   }
@@ -172,11 +150,8 @@ void RenderSingle(const RenderArgs& a) {
     if (choice.backend != CameraBackend::kRayCast) {
       throw UsageError("--terrain renders through the ray-cast camera (--renderer raycast)");
     }
-    const LocalLayerSpec local = FrameLocalLayer(cfg, X_LC.translation(), h);
-    spdlog::info("render: local layer of +-{:.0f} m at {:.3g} m posts under the frame",
-                 local.half_width_m, local.spacing_m);
     scene = std::make_unique<EmbreeScene>(
-        *terrain, PlanSceneLayers(*terrain, L, {local}, 0.25, 1'000'000, 16'000'000));
+        *terrain, PlanFrameScene(*terrain, L, X_LC.translation(), h, 0.5 * cfg.fov_rad, cfg.width));
     backend = MakeCameraRenderer(cfg, choice, *terrain, L, nullptr, scene.get());
   } else {
     backend = MakeRenderer(cfg, choice, camera_node, *terrain, L, &scene);

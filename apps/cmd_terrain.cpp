@@ -94,14 +94,6 @@ Region ParseRegion(const std::string& center, const std::string& size_m) {
   return {ll[0] * kDegToRad, WrapLongitude(ll[1] * kDegToRad), sz[0], sz[1]};
 }
 
-std::unique_ptr<TerrainStack> OpenWorld(const std::string& path) {
-  try {
-    return MakeTerrainStack(LoadTerrainStackConfigFile(path));
-  } catch (const std::invalid_argument& e) {
-    throw ConfigError(path, 0, "terrain", e.what());
-  }
-}
-
 void RunGenerateWorld(const GenerateArgs& a) {
   const Region reg = ParseRegion(a.center, a.size_m);
   if (!(a.spacing_m > 0)) throw UsageError("--spacing-m (> 0) is required with a world");

@@ -140,5 +140,31 @@ TEST(WorldCli, FramesFromOneAndTenKilometresAgreeWhereTheyOverlap) {
   EXPECT_GE(testing::CalcCorrelation(a, b), 0.9);
 }
 
+TEST(WorldCli, TheHazardLidarSeesTheWorldsDetailUnderItsFootprint) {
+  const fs::path dir = testing::MakeTempDir("world_lidar");
+  auto r = RunCli("terrain query " + World() + " --lat 0 --lon 23.5");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const double h_site =
+      nlohmann::json::parse(r.output.substr(r.output.find('{'))).at("height_m").get<double>();
+  r = RunCli("lidar --terrain " + World() + " --pose \"0 0 300 0 0 0\" --sensor " +
+             (testing::SourceDir() / "data/sensors/hazard_lidar.yaml").string() + " --out " +
+             (dir / "frame").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::ifstream in(dir / "frame" / "frame.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  const double lo = j.at("preview").at("min_range_m"), hi = j.at("preview").at("max_range_m");
+  // The nadir range (300 m above the ellipsoid less the ground's height)
+  // lies within the frame's ranges, which span the detail's relief under an
+  // 11.5 m footprint (rocks and craters of a few metres: decimetres at least).
+  EXPECT_LE(lo, 300.0 - h_site + 0.1);
+  EXPECT_GE(hi, 300.0 - h_site - 0.1);
+  EXPECT_GT(hi - lo, 0.2);
+  EXPECT_LT(j.at("no_return_pixels").get<int>(), 512 * 512 / 100);
+  // --dem and --terrain together are refused.
+  r = RunCli("lidar --terrain " + World() + " --dem " + World() +
+             " --pose \"0 0 300 0 0 0\" --out " + (dir / "x").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+}
+
 }  // namespace
 }  // namespace trnsim
