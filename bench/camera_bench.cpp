@@ -22,6 +22,7 @@
 #include <sys/resource.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -30,7 +31,11 @@
 
 #include <embree3/rtcore.h>
 
+#include "bench/bench_worlds.h"
 #include "core/frames.h"
+#include "env/terrain_stack.h"
+#include "env/world_detail.h"
+#include "render/detail_scene.h"
 #include "render/embree_scene.h"
 #include "render/gl_renderer.h"
 #include "render/raycast_renderer.h"
@@ -391,6 +396,55 @@ BENCHMARK(BM_RayCastFrame)
     ->UseRealTime();
 BENCHMARK(BM_OneRayAtATime)->Arg(1024)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_BareEmbreeFrameRays)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// A camera frame over a world (render/detail_scene.h): the frame's rings at
+// half its GSD (Prepare) and a shadowed 512^2 ray-cast render, nadir from
+// 1 km. Arg 1: cold tiles (each frame 5 km further along the detail's
+// track, where no tile was made); arg 0: warm tiles (the same ground each
+// frame, the rings rebuilt from the cache). data/terrain/world_nominal.yaml's
+// detail layer.
+void BM_WorldFrame(benchmark::State& state) {
+  const bool cold = state.range(0) != 0;
+  WorldDetailConfig c = NominalDetail();
+  c.cache_mb = 2048;
+  TerrainStack world;
+  world.AddLayer(std::make_unique<WorldDetailTerrain>(c), {BlendMode::kAdd, 2000.0});
+  const LandingFrame L(0.0, 23.5 * kDegToRad);
+  const EmbreeScene outer(world, PlanSceneLayers(world, L, {}, 0.25, 4'000'000));
+  RayCastRendererConfig rc;
+  rc.threads = 2;
+  RenderLighting light = Light();
+  int k = 0;
+  double rings_s = 0.0;
+  if (!cold) {  // the tiles of the ground every frame sees
+    RenderView v = View(512);
+    v.X_MC = L.X_ML() * MakeViewPoseInL({-10000.0, 0.0, 1000.0}, 0.0, 0.0, 0.0);
+    DetailScene scene(world, outer);
+    scene.Prepare(CalcSensorDetailView(v.X_MC.linear(), v.X_MC.translation(), 30 * kDegToRad,
+                                       30 * kDegToRad, 512, 512, outer, world.resolution_m()));
+    RayCastRenderer(scene, L, nullptr, rc).Render(v, light);
+  }
+  for (auto _ : state) {
+    const double east = cold ? -10000.0 - 5000.0 * k++ : -10000.0;
+    RenderView v = View(512);
+    v.X_MC = L.X_ML() * MakeViewPoseInL({east, 0.0, 1000.0}, 0.0, 0.0, 0.0);
+    DetailScene scene(world, outer);
+    const auto t0 = std::chrono::steady_clock::now();
+    scene.Prepare(CalcSensorDetailView(v.X_MC.linear(), v.X_MC.translation(), 30 * kDegToRad,
+                                       30 * kDegToRad, 512, 512, outer, world.resolution_m()));
+    rings_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    RayCastRenderer r(scene, L, nullptr, rc);
+    const RenderedImage img = r.Render(v, light);
+    benchmark::DoNotOptimize(img.radiance.data());
+  }
+  state.counters["rings_ms"] = 1e3 * rings_s / std::max<double>(1.0, state.iterations());
+}
+BENCHMARK(BM_WorldFrame)
+    ->Arg(1)
+    ->Arg(0)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(6)
+    ->UseRealTime();
 
 }  // namespace
 }  // namespace trnsim

@@ -41,6 +41,12 @@ double TerrainSource::CalcHeightBelow(const LandingFrame& L, const Eigen::Vector
 
 double TerrainSource::CalcHeightAboveTerrain(const Eigen::Vector3d& p_MQ_M) const {
   const Geodetic g = Ellipsoid::Moon().CalcGeodetic(p_MQ_M);
+  if (has_levels_of_detail()) {
+    constexpr double kLod = 0.01;
+    const double res = resolution_m();
+    const double coarse = g.alt_m - CalcHeightAt(g.lat_rad, g.lon_rad, std::max(res, 1000.0));
+    if (kLod * coarse > res) return g.alt_m - CalcHeightAt(g.lat_rad, g.lon_rad, kLod * coarse);
+  }
   return g.alt_m - CalcHeight(g.lat_rad, g.lon_rad);
 }
 

@@ -57,8 +57,14 @@ class TerrainSource {
   /// point's geodetic (lat, lon)).
   double CalcHeightBelow(const LandingFrame& L, const Eigen::Vector3d& p_LQ_L) const;
   /// Height of a point above the terrain: its geodetic altitude minus the
-  /// terrain height at its (lat, lon) (REFERENCE.md's definition).
+  /// terrain height at its (lat, lon) (REFERENCE.md's definition). Over a
+  /// source with levels of detail the height comes from posts 1 % of the
+  /// height above terrain apart (exact below 100 resolution_m()): a vehicle
+  /// at 10 km does not pay for 10 cm of detail it cannot resolve, and the
+  /// detail left out is a fraction of a per cent of the height.
   double CalcHeightAboveTerrain(const Eigen::Vector3d& p_MQ_M) const;
+  /// Whether CalcHeightAt depends on its spacing (procedural detail).
+  virtual bool has_levels_of_detail() const { return false; }
 
   /// The raster behind this source when its values already are heights above
   /// the simulation's ellipsoid on geodetic lat/lon posts (zero-copy access for

@@ -91,6 +91,14 @@ double TerrainStack::CalcHeight(double lat, double lon) const {
   return CalcHeightAt(lat, lon, 0.0);
 }
 
+bool TerrainStack::has_levels_of_detail() const {
+  if (base_->has_levels_of_detail()) return true;
+  for (const Layer& l : layers_) {
+    if (l.source->has_levels_of_detail()) return true;
+  }
+  return false;
+}
+
 double TerrainStack::CalcHeightAt(double lat, double lon, double spacing_m) const {
   double h = base_->CalcHeightAt(lat, lon, spacing_m);
   for (int i = 0; i < num_layers(); ++i) {

@@ -90,6 +90,7 @@ class TerrainStack final : public TerrainSource {
 
   /// Heights for posts `spacing_m` apart: each layer's CalcHeightAt.
   double CalcHeightAt(double lat_rad, double lon_rad, double spacing_m) const override;
+  bool has_levels_of_detail() const override;
   /// The finest resolution of the layers with weight > 0 at (lat, lon).
   double CalcResolutionAt(double lat_rad, double lon_rad) const;
   /// Blend weight of layer i at (lat, lon) (0 outside, 1 in its interior).

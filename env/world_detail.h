@@ -183,6 +183,7 @@ class WorldDetailTerrain final : public TerrainSource {
   GeoBox bounds() const override { return bounds_; }
   double resolution_m() const override { return detail_.config().finest_m; }
   std::string description() const override;
+  bool has_levels_of_detail() const override { return true; }
   double CalcEdgeDistance_m(double lat_rad, double lon_rad) const override;
 
   const WorldDetail& detail() const { return detail_; }

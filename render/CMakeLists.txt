@@ -7,6 +7,7 @@ set(TRNSIM_RENDER_RAYMARCH_SOURCES
 # --- Embree scene ---
 set(TRNSIM_RENDER_EMBREE_SOURCES
   embree_scene.cpp
+  detail_scene.cpp
 )
 # --- EGL/OpenGL renderer and photometry ---
 set(TRNSIM_RENDER_GL_SOURCES

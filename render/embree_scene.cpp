@@ -268,6 +268,26 @@ SceneLayer LayerForSource(const TerrainSource& src, const std::string& name,
 
 }  // namespace
 
+GeoGrid MakeLocalLayerGrid(const LandingFrame& site, const LocalLayerSpec& s) {
+  const double width = 2.0 * s.half_width_m;
+  // Square cells of spacing_m at the site (meridian radius M for latitude,
+  // N cos(lat) for longitude, as env/geo_raster.h's MakeLocalGrid); odd post
+  // counts put a post on the site.
+  const Ellipsoid& ell = Ellipsoid::Moon();
+  const double sl = std::sin(site.lat_rad());
+  const double w = 1.0 - ell.e2() * sl * sl;
+  const double n_rad = ell.a() / std::sqrt(w);
+  const double m_rad = ell.a() * (1.0 - ell.e2()) / (w * std::sqrt(w));
+  GeoGrid g;
+  g.rows = (std::max(2, static_cast<int>(std::lround(width / s.spacing_m))) + 1) | 1;
+  g.cols = g.rows;
+  g.dlat_rad = -s.spacing_m / m_rad;
+  g.dlon_rad = s.spacing_m / (n_rad * std::max(std::cos(site.lat_rad()), 1e-6));
+  g.lat0_rad = site.lat_rad() - 0.5 * (g.rows - 1) * g.dlat_rad;
+  g.lon0_rad = site.lon_rad() - 0.5 * (g.cols - 1) * g.dlon_rad;
+  return g;
+}
+
 std::vector<SceneLayer> PlanSceneLayers(const TerrainSource& terrain, const LandingFrame& site,
                                         const std::vector<LocalLayerSpec>& local_layers,
                                         double global_spacing_deg, int64_t max_posts_per_layer,
@@ -289,22 +309,7 @@ std::vector<SceneLayer> PlanSceneLayers(const TerrainSource& terrain, const Land
                                     max_posts_per_layer));
   }
   for (const LocalLayerSpec& s : local_layers) {
-    const double width = 2.0 * s.half_width_m;
-    // Square cells of spacing_m at the site (meridian radius M for latitude,
-    // N cos(lat) for longitude, as env/geo_raster.h's MakeLocalGrid); odd post
-    // counts put a post on the site.
-    const Ellipsoid& ell = Ellipsoid::Moon();
-    const double sl = std::sin(site.lat_rad());
-    const double w = 1.0 - ell.e2() * sl * sl;
-    const double n_rad = ell.a() / std::sqrt(w);
-    const double m_rad = ell.a() * (1.0 - ell.e2()) / (w * std::sqrt(w));
-    GeoGrid g;
-    g.rows = (std::max(2, static_cast<int>(std::lround(width / s.spacing_m))) + 1) | 1;
-    g.cols = g.rows;
-    g.dlat_rad = -s.spacing_m / m_rad;
-    g.dlon_rad = s.spacing_m / (n_rad * std::max(std::cos(site.lat_rad()), 1e-6));
-    g.lat0_rad = site.lat_rad() - 0.5 * (g.rows - 1) * g.dlat_rad;
-    g.lon0_rad = site.lon_rad() - 0.5 * (g.cols - 1) * g.dlon_rad;
+    GeoGrid g = MakeLocalLayerGrid(site, s);
     if (!b.global) {
       // Clip to the terrain's coverage.
       const double lat_n = std::min(g.lat0_rad, b.lat_max_rad);
@@ -585,8 +590,8 @@ void EmbreeScene::Impl::Build(std::vector<std::vector<double>> heights) {
   stats.build_time_s = std::chrono::duration<double>(t2 - t0).count();
   stats.embree_bytes = mem[1].load();
   stats.host_bytes = host;
-  spdlog::info("{} (BVH commit {:.3f} s)", stats.BriefReport(),
-               std::chrono::duration<double>(t2 - t1).count());
+  spdlog::log(config.quiet ? spdlog::level::debug : spdlog::level::info, "{} (BVH commit {:.3f} s)",
+              stats.BriefReport(), std::chrono::duration<double>(t2 - t1).count());
 }
 
 bool EmbreeScene::Impl::SolveBilinear(const Layer& L, int r, int c, const Eigen::Vector3d& o,

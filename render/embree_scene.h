@@ -85,6 +85,8 @@ struct EmbreeSceneConfig {
   int num_threads = 1;
   /// Upper bound on the posts of all layers together (memory guard).
   int64_t max_posts = 60'000'000;
+  /// Log the build at debug level instead of info (scenes built per frame).
+  bool quiet = false;
 };
 
 /// Reads the keys above ("surface": bilinear|triangles), validates and Finish()es.
@@ -102,6 +104,9 @@ struct LocalLayerSpec {
   double half_width_m = 2000.0;
   double spacing_m = 2.0;
 };
+
+/// The posts of a local layer about `site` (not clipped to any coverage).
+GeoGrid MakeLocalLayerGrid(const LandingFrame& site, const LocalLayerSpec& spec);
 
 /// Layers for a terrain, sorted coarse to fine (layer_id = index):
 ///  - a TerrainStack (env/terrain_stack.h): one layer per stack layer (base

@@ -36,6 +36,16 @@ struct RayMarchConfig {
   double ceiling_altitude_m = 50000.0;
   /// Hard cap on march steps (a safety net; misses are values, not errors).
   int max_steps = 200000;
+  /// > 0: while marching, heights come from TerrainSource::CalcHeightAt at
+  /// a post spacing of lod_fraction * (the last height above terrain), so a
+  /// ray far from the surface does not pay for detail at every scale (worlds
+  /// of env/world_detail.h); the crossing is bracketed and refined on the
+  /// full surface (CalcHeight). 0: CalcHeight throughout.
+  double lod_fraction = 0.0;
+  /// > 0 (with lod_fraction): the crossing is solved on posts footprint_rad
+  /// * range apart (a beam of that divergence sees the surface averaged over
+  /// its footprint, not the finest posts under its axis).
+  double footprint_rad = 0.0;
 };
 
 class TerrainRayMarcher : public RayCaster {

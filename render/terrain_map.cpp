@@ -19,7 +19,9 @@ void WriteTerrainMap(const TerrainSource& terrain, const LandingFrame& L, double
     const double north = -half_width_m + spacing * i_north;
     for (int i_east = 0; i_east < n; ++i_east) {
       const double east = -half_width_m + spacing * i_east;
-      const double h = terrain.CalcHeightBelow(L, Eigen::Vector3d(east, north, 0.0));
+      // At the map's own spacing: detail finer than its posts is left out.
+      const Geodetic g = L.GeodeticOfL(Eigen::Vector3d(east, north, 0.0));
+      const double h = terrain.CalcHeightAt(g.lat_rad, g.lon_rad, spacing);
       out << FormatDouble(east) << ',' << FormatDouble(north) << ',' << FormatDouble(h) << '\n';
     }
   }

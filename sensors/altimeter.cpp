@@ -76,7 +76,7 @@ AltimeterSample Altimeter::CalcSample(const KinematicState& truth, const RayCast
 
   const Ellipsoid& ellipsoid = Ellipsoid::Moon();
   const Geodetic g = ellipsoid.CalcGeodetic(truth.p_MB_M);
-  sample.truth_height_m = g.alt_m - terrain.CalcHeight(g.lat_rad, g.lon_rad);
+  sample.truth_height_m = terrain.CalcHeightAboveTerrain(truth.p_MB_M);
 
   Ray ray;
   ray.origin_M = truth.p_MB_M;

@@ -39,7 +39,7 @@ VelocimeterSample Velocimeter::CalcSample(const KinematicState& truth,
 
   const Ellipsoid& ellipsoid = Ellipsoid::Moon();
   const Geodetic g = ellipsoid.CalcGeodetic(truth.p_MB_M);
-  const double height_m = g.alt_m - terrain.CalcHeight(g.lat_rad, g.lon_rad);
+  const double height_m = terrain.CalcHeightAboveTerrain(truth.p_MB_M);
   const Eigen::Matrix3d R_ML = ellipsoid.CalcRotationEnu(g.lat_rad, g.lon_rad);
   sample.truth_enu_mps = R_ML.transpose() * truth.v_MB_M;
 

@@ -5,6 +5,7 @@ trnsim_add_library(sim
   faults.cpp
   flight.cpp
   flight_software.cpp
+  frame_terrain.cpp
   imu_model.cpp
   integrator.cpp
   run.cpp

@@ -14,6 +14,7 @@
 #include "core/output.h"
 #include "env/sun.h"
 #include "sensors/camera.h"
+#include "sim/frame_terrain.h"
 
 namespace trnsim {
 
@@ -37,6 +38,8 @@ class CameraModel final : public ScheduledModel {
   std::string name() const override { return name_; }
   SimTime period() const override { return period_; }
   bool RunsInPhase(FlightPhase phase) const override { return phases_.count(phase) > 0; }
+  /// The Sun direction in M for every frame (instead of azimuth/elevation).
+  void set_sun_M(const Eigen::Vector3d& u_M) { sun_M_ = u_M.normalized(); }
 
   std::vector<Measurement> Update(SimTime t, const KinematicState& truth,
                                   const TruthExtras& /*extras*/, const ModelContext& ctx) override {
@@ -45,14 +48,33 @@ class CameraModel final : public ScheduledModel {
     if (!(h <= max_height_m_)) return {};
     const Ellipsoid& e = ctx.landing_frame->ellipsoid();
     const Geodetic g = e.CalcGeodetic(truth.p_MB_M);
-    EnsureCamera(*ctx.terrain, ctx.ray_caster, g, std::max(h, 1.0));
     // Nadir view in the local ENU frame at the vehicle.
     const LandingFrame local(g.lat_rad, g.lon_rad, e);
     const Eigen::Vector3d p_local = local.ToL(truth.p_MB_M);
     const Eigen::Vector3d& rpy = config_.mounting.rpy_rad;
     const Pose X_MC = local.X_ML() * MakeViewPoseInL(p_local, rpy[0], rpy[1], rpy[2]);
+    if (!choice_) choice_ = ChooseCameraBackend(config_);
+    const RayCaster* caster = ctx.ray_caster;
+    if (choice_->backend == CameraBackend::kRayCast && caster != nullptr) {
+      // Over a world: rings of posts at half this frame's GSD under its
+      // footprint (sim/frame_terrain.h).
+      const double w = config_.width, hp = config_.height;
+      const double fov_x = config_.fx > 0 ? 2.0 * std::atan(0.5 * w / config_.fx) : config_.fov_rad;
+      const double fov_y = config_.fy > 0 ? 2.0 * std::atan(0.5 * hp / config_.fy)
+                                          : 2.0 * std::atan(std::tan(0.5 * fov_x) * hp / w);
+      caster = &frame_terrain_.Prepare(ctx, X_MC.linear(), X_MC.translation(), fov_x, fov_y,
+                                       config_.width, config_.height);
+    }
+    EnsureCamera(*ctx.terrain, caster, g, std::max(h, 1.0), ctx.frame_scene != nullptr);
     const Eigen::Vector3d to_sun_M =
-        CalcSunDirectionFromAzEl(*ctx.landing_frame, sun_az_rad_, sun_el_rad_);
+        sun_M_ ? *sun_M_ : CalcSunDirectionFromAzEl(*ctx.landing_frame, sun_az_rad_, sun_el_rad_);
+    if (sun_M_ && frames_taken_ == 0) {
+      const SunAzEl ae = CalcSunAzEl(*ctx.landing_frame, *sun_M_);
+      spdlog::info(
+          "{}: the Sun from the ephemeris at azimuth {:.2f} deg, elevation {:.2f} deg "
+          "at the site",
+          name_, ae.azimuth_rad * kRadToDeg, ae.elevation_rad * kRadToDeg);
+    }
     const CameraFrame f = camera_->CalcFrame(X_MC, to_sun_M, t, &rng_);
     const int k = static_cast<int>(frames_taken_++);
     if (!f.valid) {
@@ -94,11 +116,10 @@ class CameraModel final : public ScheduledModel {
 
  private:
   void EnsureCamera(const TerrainSource& terrain, const RayCaster* caster, const Geodetic& g,
-                    double h) {
-    if (!choice_) choice_ = ChooseCameraBackend(config_);
+                    double h, bool world) {
     if (choice_->backend == CameraBackend::kRayCast) {
-      // The run's ray caster (its Embree scene) covers the whole terrain: one
-      // renderer for the whole run.
+      // The caster (the run's Embree scene, or this camera's frame scene over
+      // it) covers the whole terrain: one renderer for the whole run.
       if (camera_ != nullptr) return;
       mesh_frame_ = std::make_unique<LandingFrame>(g.lat_rad, g.lon_rad);
       camera_ = std::make_unique<Camera>(
@@ -110,23 +131,30 @@ class CameraModel final : public ScheduledModel {
     const double native =
         config_.mesh.finest_spacing_m > 0 ? config_.mesh.finest_spacing_m : terrain.resolution_m();
     const double spacing = std::max(native, 0.5 * h * ifov);
+    // Over a world the mesh spans a few footprints, not the whole site: its
+    // finest posts follow the GSD (0.1 m over 10 km would not fit).
+    const double half_width =
+        world ? std::min(config_.mesh.half_width_m,
+                         std::max(3.0 * h * std::tan(0.5 * config_.fov_rad), 128.0 * spacing))
+              : config_.mesh.half_width_m;
     if (camera_ != nullptr) {
       const Eigen::Vector3d p =
           mesh_frame_->ToL(mesh_frame_->ellipsoid().CalcCartesian({g.lat_rad, g.lon_rad, 0.0}));
-      const bool moved =
-          std::max(std::abs(p.x()), std::abs(p.y())) > 0.5 * config_.mesh.half_width_m;
+      const bool moved = std::max(std::abs(p.x()), std::abs(p.y())) > 0.5 * mesh_half_width_m_;
       const bool rescaled = h > 2.0 * mesh_height_m_ || h < 0.5 * mesh_height_m_;
       if (!moved && !(rescaled && spacing != mesh_spacing_m_)) return;
     }
     mesh_frame_ = std::make_unique<LandingFrame>(g.lat_rad, g.lon_rad);
     CameraConfig c = config_;
     c.mesh.finest_spacing_m = spacing;
+    c.mesh.half_width_m = half_width;
     // A new renderer and camera (the frames taken are already written).
     camera_ = std::make_unique<Camera>(
         c, MakeCameraRenderer(c, *choice_, terrain, *mesh_frame_, nullptr, nullptr), terrain,
         *mesh_frame_, *choice_);
     mesh_height_m_ = h;
     mesh_spacing_m_ = spacing;
+    mesh_half_width_m_ = half_width;
     ++mesh_builds_;
     spdlog::debug("{}: terrain mesh {} at ({:.4f}, {:.4f}) deg, {:.2f} m posts", name_,
                   mesh_builds_, g.lat_rad * kRadToDeg, g.lon_rad * kRadToDeg, spacing);
@@ -138,6 +166,7 @@ class CameraModel final : public ScheduledModel {
   double max_height_m_;
   double sun_az_rad_;
   double sun_el_rad_;
+  std::optional<Eigen::Vector3d> sun_M_;
   Rng rng_;
   SimTime period_;
   std::optional<CameraBackendChoice> choice_;
@@ -145,6 +174,8 @@ class CameraModel final : public ScheduledModel {
   std::unique_ptr<Camera> camera_;
   double mesh_height_m_ = 0.0;
   double mesh_spacing_m_ = 0.0;
+  double mesh_half_width_m_ = 0.0;
+  FrameTerrain frame_terrain_;
   int mesh_builds_ = 0;
   long frames_taken_ = 0;
   std::filesystem::path out_dir_;
@@ -154,32 +185,46 @@ class CameraModel final : public ScheduledModel {
 }  // namespace
 
 void RegisterCameraModel(ScheduledModelRegistry* registry) {
-  registry->Register("camera",
-                     [](const std::string& name, const ConfigNode& cfg,
-                        const ModelBuildContext& ctx) -> std::unique_ptr<ScheduledModel> {
-                       cfg.MarkUsed("type");
-                       cfg.Require("camera");
-                       CameraConfig camera;
-                       if (cfg.HasMap("camera")) {  // inline (Monte Carlo dispersions)
-                         camera = LoadCameraConfig(cfg.Child("camera"));
-                       } else {
-                         std::filesystem::path camera_path;
-                         cfg.ReadPath("camera", &camera_path);
-                         camera = LoadCameraConfigFile(camera_path);
-                       }
-                       ReadModelRate(cfg, &camera.rate_hz);
-                       std::set<FlightPhase> phases = ReadModelPhases(cfg, {"braking", "approach"});
-                       double max_height_m = 8000.0, az = 90.0 * kDegToRad, el = 20.0 * kDegToRad;
-                       cfg.Read("max_height_m", &max_height_m);
-                       cfg.CheckPositive("max_height_m", max_height_m);
-                       cfg.ReadDegrees("sun_azimuth_deg", &az);
-                       cfg.ReadDegrees("sun_elevation_deg", &el);
-                       cfg.CheckRange("sun_elevation_deg", el * kRadToDeg, -90.0, 90.0);
-                       cfg.Finish();
-                       return std::make_unique<CameraModel>(name, std::move(camera),
-                                                            std::move(phases), max_height_m, az, el,
-                                                            ctx.out_dir, ctx.streams->Stream(name));
-                     });
+  registry->Register(
+      "camera",
+      [](const std::string& name, const ConfigNode& cfg,
+         const ModelBuildContext& ctx) -> std::unique_ptr<ScheduledModel> {
+        cfg.MarkUsed("type");
+        cfg.Require("camera");
+        CameraConfig camera;
+        if (cfg.HasMap("camera")) {  // inline (Monte Carlo dispersions)
+          camera = LoadCameraConfig(cfg.Child("camera"));
+        } else {
+          std::filesystem::path camera_path;
+          cfg.ReadPath("camera", &camera_path);
+          camera = LoadCameraConfigFile(camera_path);
+        }
+        ReadModelRate(cfg, &camera.rate_hz);
+        std::set<FlightPhase> phases = ReadModelPhases(cfg, {"braking", "approach"});
+        double max_height_m = 8000.0, az = 90.0 * kDegToRad, el = 20.0 * kDegToRad;
+        cfg.Read("max_height_m", &max_height_m);
+        cfg.CheckPositive("max_height_m", max_height_m);
+        std::optional<Eigen::Vector3d> sun_M;
+        if (cfg.Has("sun_utc")) {
+          // The Sun from the ephemeris (env/sun.h) at that
+          // instant, held for the run.
+          if (cfg.Has("sun_azimuth_deg") || cfg.Has("sun_elevation_deg")) {
+            cfg.Fail("sun_utc", "give sun_utc or sun_azimuth_deg/sun_elevation_deg, not both");
+          }
+          std::string utc;
+          cfg.Read("sun_utc", &utc);
+          sun_M = CalcSunDirectionM(ParseUtc(utc, "sun_utc"));
+        }
+        cfg.ReadDegrees("sun_azimuth_deg", &az);
+        cfg.ReadDegrees("sun_elevation_deg", &el);
+        cfg.CheckRange("sun_elevation_deg", el * kRadToDeg, -90.0, 90.0);
+        cfg.Finish();
+        auto model =
+            std::make_unique<CameraModel>(name, std::move(camera), std::move(phases), max_height_m,
+                                          az, el, ctx.out_dir, ctx.streams->Stream(name));
+        if (sun_M) model->set_sun_M(*sun_M);
+        return model;
+      });
 }
 
 }  // namespace trnsim

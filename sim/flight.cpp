@@ -349,6 +349,7 @@ class Flight {
     ctx.phase = phase_;
     ctx.terrain = world_.terrain;
     ctx.ray_caster = world_.ray_caster;
+    ctx.frame_scene = world_.frame_scene;
     ctx.landing_frame = world_.landing_frame;
     ctx.estimate = &fsw_.estimate();
     TruthExtras extras;

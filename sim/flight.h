@@ -204,7 +204,8 @@ struct FlightWorld {
   /// The flight software's map (site and divert heights); null: the truth
   /// terrain (tests and the targeter, which plans on the same map).
   const TerrainSource* onboard_map = nullptr;
-  const RayCaster* ray_caster = nullptr;  ///< for scheduled models (may be null without models)
+  const RayCaster* ray_caster = nullptr;   ///< for scheduled models (may be null without models)
+  const RayCaster* frame_scene = nullptr;  ///< ModelContext::frame_scene
   const LandingFrame* landing_frame = nullptr;
   double site_height_m = 0.0;  ///< terrain height of the site, from the onboard map
   const VehicleConfig* vehicle = nullptr;

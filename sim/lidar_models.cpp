@@ -15,6 +15,7 @@
 #include "sensors/laser_altimeter.h"
 #include "sensors/lidar_gimbal.h"
 #include "sensors/lidar_io.h"
+#include "sim/frame_terrain.h"
 
 namespace trnsim {
 
@@ -84,8 +85,16 @@ class FlashLidarModel final : public ScheduledModel {
     k.t = t;
     const double height_m = ctx.terrain->CalcHeightAboveTerrain(truth.p_MB_M);
     FlashLidarFrame frame;
+    const FlashLidarConfig& lc = lidar_.config();
+    // The frame's terrain (over a world: rings at half its GSD under the
+    // footprint, sim/frame_terrain.h).
+    auto caster_for = [&](const Pose& X_MS) -> const RayCaster& {
+      return frame_terrain_.Prepare(ctx, X_MS.linear(), X_MS.translation(), lc.fov_x_rad,
+                                    lc.fov_y_rad, lc.cols, lc.rows);
+    };
     if (pointing_ == Pointing::kNadir) {
-      frame = lidar_.CalcFrameAt(NadirX_MS(k, lidar_.config().mounting), t, *ctx.ray_caster);
+      const Pose X_MS = NadirX_MS(k, lc.mounting);
+      frame = lidar_.CalcFrameAt(X_MS, t, caster_for(X_MS));
     } else if (pointing_ == Pointing::kGimbal) {
       if (ctx.landing_frame == nullptr) return {};
       // The gimbal aims at the next point of its scan on the terrain (its
@@ -95,12 +104,14 @@ class FlashLidarModel final : public ScheduledModel {
       Eigen::Vector3d aim_L(aim.x(), aim.y(), 0.0);
       const double h = ctx.terrain->CalcHeightBelow(L, aim_L);
       aim_L.z() = std::isfinite(h) ? h : 0.0;
-      const Eigen::Vector3d p_MS_M = k.p_MB_M + k.R_MB * lidar_.config().mounting.p_BS_B;
-      frame = lidar_.CalcFrameAt(CalcAimedX_MS(p_MS_M, L.ToM(aim_L), L), t, *ctx.ray_caster);
+      const Eigen::Vector3d p_MS_M = k.p_MB_M + k.R_MB * lc.mounting.p_BS_B;
+      const Pose X_MS = CalcAimedX_MS(p_MS_M, L.ToM(aim_L), L);
+      frame = lidar_.CalcFrameAt(X_MS, t, caster_for(X_MS));
     } else {
       BodyMotion m;
       m.truth = k;
-      frame = lidar_.CalcFrame(m, *ctx.ray_caster);
+      const Pose X_MS = MakePose(k.R_MB, k.p_MB_M) * lc.mounting.X_BS();
+      frame = lidar_.CalcFrame(m, caster_for(X_MS));
     }
     const int index = frames_++;
     spdlog::debug("{}: frame {} at t = {:.3f} s, {} returns", name_, index, t.seconds(),
@@ -135,6 +146,7 @@ class FlashLidarModel final : public ScheduledModel {
  private:
   std::string name_;
   FlashLidar lidar_;
+  FrameTerrain frame_terrain_;
   std::set<FlightPhase> phases_;
   double max_height_m_;
   int max_frames_;

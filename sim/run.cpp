@@ -19,6 +19,7 @@
 #include "env/dem.h"
 #include "env/gravity.h"
 #include "env/onboard_map.h"
+#include "env/world_detail.h"
 #include "nav/nav_filter.h"
 #include "nav/smoother.h"
 #include "render/embree_scene.h"
@@ -31,6 +32,17 @@
 
 namespace trnsim {
 namespace {
+
+// Over a world the run's scene holds each raster-less layer at <= 4 M posts
+// (the detail layer of data/terrain/world_nominal.yaml at ~75 m): the frames
+// bring their own rings.
+constexpr int64_t kWorldSceneMaxPostsPerLayer = 4'000'000;
+// Beams march the world with heights at posts lod * (height above terrain)
+// apart (the detail left out is a few per cent of the height still to go),
+// and meet it on posts 1 mrad of range apart: the footprint of a laser
+// altimeter's beam (radar beams are wider still).
+constexpr double kWorldBeamLodFraction = 0.02;
+constexpr double kWorldBeamFootprintRad = 1e-3;
 
 using Clock = std::chrono::steady_clock;
 double Seconds(Clock::time_point a, Clock::time_point b) {
@@ -78,7 +90,7 @@ class TrajectoryWriter {
     const Eigen::Vector3d v = s.y.segment<3>(3);
     const Eigen::Vector3d pl = L_.ToL(p);
     const Geodetic g = Ellipsoid::Moon().CalcGeodetic(p);
-    const double h = g.alt_m - terrain_.CalcHeight(g.lat_rad, g.lon_rad);
+    const double h = terrain_.CalcHeightAboveTerrain(p);
     file_.stream() << fmt::format(
         "{:.6f},{},{:.4f},{:.4f},{:.4f},{:.6f},{:.6f},{:.6f},{:.4f},{:.4f},{:.4f},{:.9f},{:.9f},{:."
         "4f},{:.4f},"
@@ -333,13 +345,43 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
   // The sensors cast on the Embree scene of the terrain stack, built
   // once per run (native posts of every layer; render/embree_scene.h); the
   // ray-march (render/ray_march.h) stays as the cross-check in the tests.
-  const EmbreeScene ray_caster(*terrain, PlanSceneLayers(*terrain, L, {}));
+  // Over a world with procedural detail (env/world_detail.h) that scene holds
+  // the detail at coarse posts only: the imaging sensors cast on rings of
+  // posts at half their GSD under each frame, inside it (sim/frame_terrain.h),
+  // and the beams (altimeters, velocimeters) march the full surface, its
+  // levels of detail following the height above it.
+  bool world_detail = false;
+  for (int i = 0; i < terrain->num_layers(); ++i) {
+    world_detail |= dynamic_cast<const WorldDetailTerrain*>(&terrain->layer(i)) != nullptr;
+  }
+  std::vector<LocalLayerSpec> world_local;
+  if (world_detail) {
+    // Around the site, 2000 posts over up to 30 km (short of a pole): the
+    // near field the frames' outer rings hand their rays to (long shadows at
+    // low sun) stays close to the fine surface.
+    const double half =
+        std::min(15000.0, 0.95 * (0.5 * kPi - std::abs(sc.site_lat_rad)) * Ellipsoid::Moon().a());
+    world_local.push_back({half, 2.0 * half / 1998.0});
+  }
+  const EmbreeScene ray_caster(
+      *terrain, PlanSceneLayers(*terrain, L, world_local, 0.25,
+                                world_detail ? kWorldSceneMaxPostsPerLayer : 16'000'000));
+  std::optional<TerrainRayMarcher> beam_caster;
+  if (world_detail) {
+    RayMarchConfig rc;
+    rc.lod_fraction = kWorldBeamLodFraction;
+    rc.footprint_rad = kWorldBeamFootprintRad;
+    beam_caster.emplace(*terrain, rc);
+    spdlog::info(
+        "terrain detail: frames on rings at half their GSD, beams on posts 1 mrad of range apart");
+  }
 
   FlightWorld world;
   world.gravity = gravity.get();
   world.terrain = terrain.get();
   world.onboard_map = onboard_map.get();
-  world.ray_caster = &ray_caster;
+  world.ray_caster = beam_caster ? static_cast<const RayCaster*>(&*beam_caster) : &ray_caster;
+  world.frame_scene = world_detail ? &ray_caster : nullptr;
   world.landing_frame = &L;
   world.site_height_m = map_site_h;
   world.vehicle = &sc.vehicle;

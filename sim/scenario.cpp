@@ -126,7 +126,8 @@ ScenarioConfig LoadScenario(const ConfigNode& root) {
     const ConfigNode site = root.Child("site");
     site.ReadDegreesRequired("lat_deg", &s.site_lat_rad);
     site.ReadDegreesRequired("lon_deg", &s.site_lon_rad);
-    site.CheckRange("lat_deg", s.site_lat_rad * kRadToDeg, -89.0, 89.0);
+    // The poles themselves have no east or north (the landing frame's axes).
+    site.CheckRange("lat_deg", s.site_lat_rad * kRadToDeg, -89.9, 89.9);
     site.CheckRange("lon_deg", s.site_lon_rad * kRadToDeg, -360.0, 360.0);
     site.Finish();
     s.site_lon_rad = WrapLongitude(s.site_lon_rad);

@@ -61,6 +61,11 @@ struct ModelContext {
   FlightPhase phase = FlightPhase::kOrbit;
   const TerrainSource* terrain = nullptr;  ///< truth terrain
   const RayCaster* ray_caster = nullptr;   ///< ray queries against the truth terrain
+  /// Over a world with procedural detail: the run's Embree scene at coarse
+  /// posts, the outer shell of the imaging sensors' frame scenes
+  /// (sim/frame_terrain.h); ray_caster then marches the full surface. Null
+  /// otherwise: frames cast on ray_caster.
+  const RayCaster* frame_scene = nullptr;
   const LandingFrame* landing_frame = nullptr;
   /// The flight software's latest navigation estimate (onboard knowledge, at
   /// or before the tick); null outside a flight.

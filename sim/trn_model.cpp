@@ -16,6 +16,7 @@
 #include "core/output.h"
 #include "env/sun.h"
 #include "sensors/camera.h"
+#include "sim/frame_terrain.h"
 #include "trn/map_database.h"
 #include "trn/position_fix.h"
 
@@ -86,20 +87,27 @@ class TrnModel final : public ScheduledModel {
     EnsureMaps(*ctx.terrain, L);
     const Ellipsoid& e = L.ellipsoid();
     const Geodetic g = e.CalcGeodetic(truth.p_MB_M);
+    // Truth side: the frame (nadir view, as the camera model).
+    const LandingFrame local(g.lat_rad, g.lon_rad, e);
+    const Eigen::Vector3d& rpy = cfg_.camera.mounting.rpy_rad;
+    const Pose X_MC =
+        local.X_ML() * MakeViewPoseInL(local.ToL(truth.p_MB_M), rpy[0], rpy[1], rpy[2]);
+    // Over a world: rings at half this frame's GSD (sim/frame_terrain.h).
+    const CameraConfig& cc = cfg_.camera;
+    const double fov_x = cc.fx > 0 ? 2.0 * std::atan(0.5 * cc.width / cc.fx) : cc.fov_rad;
+    const double fov_y = cc.fy > 0 ? 2.0 * std::atan(0.5 * cc.height / cc.fy)
+                                   : 2.0 * std::atan(std::tan(0.5 * fov_x) * cc.height / cc.width);
+    const RayCaster& caster = frame_terrain_.Prepare(ctx, X_MC.linear(), X_MC.translation(), fov_x,
+                                                     fov_y, cc.width, cc.height);
     if (camera_ == nullptr) {
       frame_ = std::make_unique<LandingFrame>(g.lat_rad, g.lon_rad);
       const CameraBackendChoice choice{CameraBackend::kRayCast,
                                        "trn model: ray cast on the run's scene"};
       camera_ = std::make_unique<Camera>(
           cfg_.camera,
-          MakeCameraRenderer(cfg_.camera, choice, *ctx.terrain, *frame_, nullptr, ctx.ray_caster),
+          MakeCameraRenderer(cfg_.camera, choice, *ctx.terrain, *frame_, nullptr, &caster),
           *ctx.terrain, *frame_, choice);
     }
-    // Truth side: the frame (nadir view, as the camera model).
-    const LandingFrame local(g.lat_rad, g.lon_rad, e);
-    const Eigen::Vector3d& rpy = cfg_.camera.mounting.rpy_rad;
-    const Pose X_MC =
-        local.X_ML() * MakeViewPoseInL(local.ToL(truth.p_MB_M), rpy[0], rpy[1], rpy[2]);
     const Eigen::Vector3d to_sun_M = CalcSunDirectionFromAzEl(L, cfg_.sun_az_rad, cfg_.sun_el_rad);
     const CameraFrame f = camera_->CalcFrame(X_MC, to_sun_M, t, &rng_);
     // The prior pose (the attitude is known onboard: the true one).
@@ -291,6 +299,7 @@ class TrnModel final : public ScheduledModel {
   std::vector<LoadedMap> maps_;
   std::unique_ptr<LandingFrame> frame_;
   std::unique_ptr<Camera> camera_;
+  FrameTerrain frame_terrain_;
   std::unique_ptr<AtomicOutputFile> index_;
   long frames_ = 0;
 };

@@ -2,7 +2,7 @@
 # IMU at 100 Hz, a flash LIDAR recording frames during the approach (below
 # 1 km, 1 frame/s into lidar/hazard_lidar/frame_NNNN), a Navigation Doppler
 # Lidar and a multi-beam laser altimeter logged in sensors/<name>.csv, and the
-# navigation camera. All sensors cast on the run's Embree scene.
+# navigation camera, over a world with detail at every scale.
 # Run: trnsim run data/scenarios/nominal_lsam_sensors.yaml --out run-lsam-sensors
 #
 # Nominal LSAM descent (REFERENCE.md: Fisher & Striepe, AAS 07-119): de-orbit
@@ -15,6 +15,12 @@ nav: {mode: perfect}
 vehicle: ../vehicles/lsam.yaml
 site: {lat_deg: 0.0, lon_deg: 23.5}
 gravity: {model: builtin}
+# The world of data/terrain/world_nominal.yaml: the 24 km procedural layer at
+# 30 m posts, and procedural detail (craters, rocks, fBm; env/world_detail.h)
+# over the ground track from before PDI to 10 km past the site, +-20 km
+# cross-range, down to 2 cm posts. Each camera and LIDAR frame casts on
+# rings of posts at half its GSD under its footprint; the beams march the
+# full surface.
 terrain:
   base: ellipsoid
   layers:
@@ -23,6 +29,16 @@ terrain:
         resolution_m: 30
         seed: 20261212
         roughness: {rms_m: 2.0, reference_scale_m: 2000}
+      interpolation: bicubic
+    - detail:
+        center_m: [-250000, 0]
+        size_m: [520000, 40000]
+        finest_m: 0.02
+        seed: 20261216
+        craters: {d_max_m: 120}
+        rocks: {k: 0.02, d_max_m: 2.0}
+        roughness: {rms_m: 0.15, reference_scale_m: 60, hurst: 0.8}
+        cache_mb: 512
 orbit: {altitude_m: 100000, initial_phase_deg: 240}
 deorbit: {burn: impulsive, delta_v_mps: 18}
 pdi: {altitude_m: 19300}
@@ -63,8 +79,8 @@ sensors:
     type: camera
     camera: ../sensors/nav_camera.yaml
     rate_hz: 0.2
-    phases: [braking, approach]
-    max_height_m: 5000          # the last part of braking and the approach
+    phases: [braking, approach, vertical_descent]
+    max_height_m: 8000          # from 8 km in braking down to touchdown
     sun_azimuth_deg: 90
     sun_elevation_deg: 20
 output: {rate_hz: 1, terrain_map_half_width_m: 12000, terrain_map_points: 97}

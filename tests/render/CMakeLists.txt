@@ -11,3 +11,5 @@ if(TRNSIM_HAS_EGL)  # the EGL renderer is optional (see the top-level CMakeLists
 endif()
 trnsim_add_test(terrain_mesh SOURCES terrain_mesh_test.cpp LIBS trnsim::render)
 trnsim_add_test(raycast_renderer SOURCES raycast_renderer_test.cpp LIBS trnsim::render)
+# --- frame scenes over a world ---
+trnsim_add_test(detail_scene SOURCES detail_scene_test.cpp LIBS trnsim::render)

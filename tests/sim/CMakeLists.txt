@@ -45,3 +45,9 @@ trnsim_add_test(sim_hda_loop SOURCES hda_loop_test.cpp LIBS trnsim::env nlohmann
   LABELS e2e)
 # --- the in-loop hazard map on a navigation estimate with a known error ---
 trnsim_add_test(sim_hda_model SOURCES hda_model_test.cpp LIBS trnsim::sim)
+# --- frame scenes over a world: every sensor path sees the same surface ---
+trnsim_add_test(sim_frame_terrain SOURCES frame_terrain_test.cpp LIBS trnsim::sim)
+# --- the south-polar descent over a world ---
+trnsim_add_test(sim_south_pole SOURCES south_pole_test.cpp LIBS trnsim::core
+  nlohmann_json::nlohmann_json LABELS e2e)
+target_compile_definitions(test_sim_south_pole PRIVATE TRNSIM_CLI_PATH="$<TARGET_FILE:trnsim>")

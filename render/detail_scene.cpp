@@ -1,0 +1,313 @@
+#include "render/detail_scene.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "core/errors.h"
+#include "core/frames.h"
+#include "core/threads.h"
+
+namespace trnsim {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Half width of the square (in the tangent plane at the centre, E/N axes)
+// inscribed in a local layer's lat/lon box of half width `half_m` about
+// latitude `lat_rad`: the box narrows east-west towards the pole.
+double CalcInscribedHalfWidth(double lat_rad, double half_m, double spacing_m) {
+  const double r = Ellipsoid::Moon().a();
+  const double a = std::abs(lat_rad);
+  const double poleward = std::min(a + half_m / r, 0.5 * kPi);
+  const double shrink = std::min(1.0, std::cos(poleward) / std::max(std::cos(a), 1e-12));
+  return std::max(0.0, 0.995 * half_m * shrink - spacing_m);
+}
+
+}  // namespace
+
+DetailScene::DetailScene(const TerrainSource& terrain, const RayCaster& outer,
+                         DetailSceneConfig config)
+    : terrain_(terrain), outer_(outer), config_(std::move(config)) {
+  if (config_.rings < 1 || !(config_.ring_ratio > 1.0) || !(config_.margin >= 1.0) ||
+      config_.max_posts_per_ring < 16) {
+    throw ConfigError("", 0, "detail_scene",
+                      "needs rings >= 1, ring_ratio > 1, margin >= 1 and max_posts_per_ring >= 16");
+  }
+}
+
+DetailScene::~DetailScene() = default;
+
+std::vector<SceneLayer> DetailScene::layers() const {
+  return rings_ ? rings_->layers() : std::vector<SceneLayer>{};
+}
+
+bool DetailScene::Prepare(const DetailView& view) {
+  if (!std::isfinite(view.lat_rad) || !std::isfinite(view.lon_rad) || !(view.half_width_m > 0.0) ||
+      !(view.spacing_m > 0.0)) {
+    return false;
+  }
+  const Ellipsoid& ell = Ellipsoid::Moon();
+  if (rings_) {
+    const Eigen::Vector3d p = frame_->ToL(ell.CalcCartesian({view.lat_rad, view.lon_rad, 0.0}));
+    const double ring0_inner =
+        CalcInscribedHalfWidth(frame_->lat_rad(), stats_.half_width_m, stats_.spacing_m);
+    const bool inside =
+        std::max(std::abs(p.x()), std::abs(p.y())) + view.half_width_m <= ring0_inner;
+    const bool fine_enough = stats_.spacing_m <= view.spacing_m * (1.0 + 1e-9);
+    const bool not_too_fine = stats_.spacing_m >= 0.5 * view.spacing_m;
+    if (inside && fine_enough && not_too_fine) {
+      ++stats_.reuses;
+      return false;
+    }
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  const double half0 = config_.margin * view.half_width_m;
+  double spacing0 = view.spacing_m;
+  const double max_side = std::sqrt(static_cast<double>(config_.max_posts_per_ring)) - 2.0;
+  const bool coarsened = 2.0 * half0 / spacing0 > max_side;
+  if (coarsened) {
+    spacing0 = 2.0 * half0 / max_side;
+    ++stats_.coarsened;
+    if (!warned_coarsened_) {
+      warned_coarsened_ = true;
+      spdlog::warn(
+          "detail scene: a {:.0f} m footprint at {:.3f} m posts needs more than {} posts; "
+          "its posts are {:.3f} m (further cases at debug level)",
+          2.0 * view.half_width_m, view.spacing_m, config_.max_posts_per_ring, spacing0);
+    } else {
+      spdlog::debug("detail scene: posts coarsened from {:.3f} m to {:.3f} m", view.spacing_m,
+                    spacing0);
+    }
+  }
+  // Rings stop short of the pole (a lat/lon box cannot hold it); the outer
+  // caster covers what they leave.
+  const double max_half =
+      std::max(0.0, (0.5 * kPi - std::abs(view.lat_rad)) * ell.a() - 4.0 * spacing0) / 1.05;
+  auto frame = std::make_unique<LandingFrame>(view.lat_rad, view.lon_rad);
+  std::vector<SceneLayer> layers;
+  double half = std::min(half0, max_half), spacing = spacing0;
+  double last_half = 0.0, last_spacing = spacing0;
+  for (int k = 0; k < config_.rings && half > std::max(last_half, 2.0 * spacing); ++k) {
+    layers.push_back({"detail_ring_" + std::to_string(k),
+                      MakeLocalLayerGrid(*frame, LocalLayerSpec{half, spacing}), 0});
+    last_half = half;
+    last_spacing = spacing;
+    half = std::min(half * config_.ring_ratio, max_half);
+    spacing *= config_.ring_ratio;
+  }
+  if (layers.empty()) return false;            // at the pole itself: the outer caster alone
+  std::reverse(layers.begin(), layers.end());  // coarse first
+  for (size_t i = 0; i < layers.size(); ++i) layers[i].layer_id = static_cast<int>(i);
+  EmbreeSceneConfig sc = config_.scene;
+  sc.quiet = true;
+  rings_ = std::make_unique<EmbreeScene>(terrain_, std::move(layers), sc);
+  frame_ = std::move(frame);
+  inner_half_m_ = CalcInscribedHalfWidth(view.lat_rad, last_half, last_spacing);
+  stats_.spacing_m = spacing0;
+  stats_.half_width_m = std::min(half0, max_half);
+  stats_.posts = rings_->stats().posts;
+  stats_.last_build_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  stats_.build_time_s += stats_.last_build_time_s;
+  ++stats_.builds;
+  spdlog::debug(
+      "detail scene {}: ({:.5f}, {:.5f}) deg, {:.0f} m at {:.3f} m posts, {} posts, "
+      "{:.3f} s",
+      stats_.builds, view.lat_rad * kRadToDeg, view.lon_rad * kRadToDeg, 2.0 * stats_.half_width_m,
+      spacing0, stats_.posts, stats_.last_build_time_s);
+  return true;
+}
+
+void DetailScene::CalcPrismSpan(const Ray& ray, double* t_in, double* t_out) const {
+  const Eigen::Vector3d o = frame_->ToL(ray.origin_M);
+  const Eigen::Vector3d d = frame_->R_ML().transpose() * ray.dir_M;
+  double lo = 0.0, hi = kInf;
+  for (int a = 0; a < 2; ++a) {
+    if (std::abs(d[a]) < 1e-15) {
+      if (std::abs(o[a]) > inner_half_m_) {
+        *t_in = 1.0;
+        *t_out = 0.0;
+        return;
+      }
+      continue;
+    }
+    double t1 = (-inner_half_m_ - o[a]) / d[a], t2 = (inner_half_m_ - o[a]) / d[a];
+    if (t1 > t2) std::swap(t1, t2);
+    lo = std::max(lo, t1);
+    hi = std::min(hi, t2);
+  }
+  *t_in = lo;
+  *t_out = hi;
+}
+
+void DetailScene::CastRayBatch(std::span<const Ray> rays, std::span<RayHit> hits,
+                               NormalDetail detail) const {
+  TRNSIM_DEMAND(hits.size() == rays.size());
+  if (!rings_) {
+    outer_.CastRayBatch(rays, hits, detail);
+    return;
+  }
+  rings_->CastRayBatch(rays, hits, detail);
+  // The parts of each ray outside the prism, on the outer caster.
+  std::vector<Ray> seg;
+  std::vector<size_t> owner;
+  std::vector<double> offset;
+  seg.reserve(rays.size() / 4 + 16);
+  for (size_t i = 0; i < rays.size(); ++i) {
+    const Ray& r = rays[i];
+    double t_in = 0.0, t_out = 0.0;
+    CalcPrismSpan(r, &t_in, &t_out);
+    if (t_in > t_out || t_in >= r.max_range_m) {  // never inside the prism
+      seg.push_back(r);
+      owner.push_back(i);
+      offset.push_back(0.0);
+      continue;
+    }
+    if (t_in > 0.0) {
+      Ray pre = r;
+      pre.max_range_m = t_in;
+      seg.push_back(pre);
+      owner.push_back(i);
+      offset.push_back(0.0);
+    }
+    const double end = hits[i].hit ? std::min(r.max_range_m, hits[i].range_m) : r.max_range_m;
+    if (t_out < end) {
+      Ray post = r;
+      post.origin_M = r.origin_M + t_out * r.dir_M;
+      post.max_range_m = end - t_out;
+      seg.push_back(post);
+      owner.push_back(i);
+      offset.push_back(t_out);
+    }
+  }
+  if (seg.empty()) return;
+  std::vector<RayHit> seg_hits(seg.size());
+  outer_.CastRayBatch(seg, seg_hits, detail);
+  for (size_t j = 0; j < seg.size(); ++j) {
+    if (!seg_hits[j].hit) continue;
+    RayHit& h = hits[owner[j]];
+    const double r = seg_hits[j].range_m + offset[j];
+    if (!h.hit || r < h.range_m) {
+      h = seg_hits[j];
+      h.range_m = r;
+    }
+  }
+}
+
+void DetailScene::CalcOccludedBatch(std::span<const Ray> rays, std::span<uint8_t> occluded) const {
+  TRNSIM_DEMAND(occluded.size() == rays.size());
+  if (!rings_) {
+    outer_.CalcOccludedBatch(rays, occluded);
+    return;
+  }
+  rings_->CalcOccludedBatch(rays, occluded);
+  std::vector<Ray> seg;
+  std::vector<size_t> owner;
+  for (size_t i = 0; i < rays.size(); ++i) {
+    if (occluded[i]) continue;
+    const Ray& r = rays[i];
+    double t_in = 0.0, t_out = 0.0;
+    CalcPrismSpan(r, &t_in, &t_out);
+    if (t_in > t_out || t_in >= r.max_range_m) {
+      seg.push_back(r);
+      owner.push_back(i);
+      continue;
+    }
+    if (t_in > 0.0) {
+      Ray pre = r;
+      pre.max_range_m = t_in;
+      seg.push_back(pre);
+      owner.push_back(i);
+    }
+    if (t_out < r.max_range_m) {
+      Ray post = r;
+      post.origin_M = r.origin_M + t_out * r.dir_M;
+      post.max_range_m = r.max_range_m - t_out;
+      seg.push_back(post);
+      owner.push_back(i);
+    }
+  }
+  if (seg.empty()) return;
+  std::vector<uint8_t> seg_occ(seg.size(), 0);
+  outer_.CalcOccludedBatch(seg, seg_occ);
+  for (size_t j = 0; j < seg.size(); ++j) {
+    if (seg_occ[j]) occluded[owner[j]] = 1;
+  }
+}
+
+RayHit DetailScene::CastRay(const Ray& ray) const {
+  RayHit hit;
+  const double n = ray.dir_M.norm();
+  if (!(n > 0.0) || !std::isfinite(n)) return hit;
+  Ray r = ray;
+  r.dir_M /= n;
+  CastRayBatch(std::span<const Ray>(&r, 1), std::span<RayHit>(&hit, 1), NormalDetail::kGeometric);
+  return hit;
+}
+
+void DetailScene::CastRays(const std::vector<Ray>& rays, std::vector<RayHit>* hits) const {
+  hits->resize(rays.size());
+  constexpr int kChunk = 1024;
+  const int chunks = static_cast<int>((rays.size() + kChunk - 1) / kChunk);
+  std::vector<Ray> unit(rays);
+  for (Ray& r : unit) {
+    const double n = r.dir_M.norm();
+    if (n > 0.0 && std::isfinite(n)) r.dir_M /= n;
+  }
+  ParallelFor(chunks, std::max(1, config_.scene.num_threads), [&](int c) {
+    const size_t b = static_cast<size_t>(c) * kChunk;
+    const size_t n = std::min<size_t>(kChunk, rays.size() - b);
+    CastRayBatch(std::span<const Ray>(unit).subspan(b, n), std::span<RayHit>(*hits).subspan(b, n),
+                 NormalDetail::kGeometric);
+  });
+}
+
+DetailView CalcSensorDetailView(const Eigen::Matrix3d& R_MS, const Eigen::Vector3d& p_MS_M,
+                                double fov_x_rad, double fov_y_rad, int width_px, int height_px,
+                                const RayCaster& caster, double finest_m) {
+  DetailView v;
+  v.lat_rad = v.lon_rad = v.half_width_m = v.spacing_m = std::numeric_limits<double>::quiet_NaN();
+  const Ellipsoid& ell = Ellipsoid::Moon();
+  Ray ray;
+  ray.origin_M = p_MS_M;
+  ray.dir_M = R_MS.col(2).normalized();
+  RayHit hit = caster.CastRay(ray);
+  if (!hit.hit) {  // the vertical below the sensor
+    const Geodetic g = ell.CalcGeodetic(p_MS_M);
+    ray.dir_M = -(ell.CalcRotationEnu(g.lat_rad, g.lon_rad).col(2));
+    hit = caster.CastRay(ray);
+    if (!hit.hit) return v;
+  }
+  const double range = hit.range_m;
+  const Geodetic gc = ell.CalcGeodetic(hit.p_MQ_M);
+  const Eigen::Matrix3d R_ME = ell.CalcRotationEnu(gc.lat_rad, gc.lon_rad);
+  const Eigen::Vector3d up = R_ME.col(2);
+  // The corners' rays on the tangent plane at the boresight's ground point.
+  const double tx = std::tan(0.5 * fov_x_rad), ty = std::tan(0.5 * fov_y_rad);
+  double half = 0.0;
+  for (int sx : {-1, 1}) {
+    for (int sy : {-1, 1}) {
+      const Eigen::Vector3d d = (R_MS * Eigen::Vector3d(sx * tx, sy * ty, 1.0)).normalized();
+      const double den = d.dot(up);
+      double t = 10.0 * range;  // towards the horizon: capped
+      if (den < -1e-6) t = std::min(t, (hit.p_MQ_M - p_MS_M).dot(up) / den);
+      const Eigen::Vector3d q = R_ME.transpose() * (p_MS_M + t * d - hit.p_MQ_M);
+      half = std::max({half, std::abs(q.x()), std::abs(q.y())});
+    }
+  }
+  const double ifov = std::min(2.0 * tx / width_px, 2.0 * ty / height_px);
+  v.lat_rad = gc.lat_rad;
+  v.lon_rad = gc.lon_rad;
+  v.half_width_m = std::max(half, 1e-3);
+  v.spacing_m = std::max(finest_m, 0.5 * range * ifov);
+  return v;
+}
+
+}  // namespace trnsim

@@ -1,0 +1,39 @@
+#pragma once
+// The terrain an imaging sensor's frame is cast on. A run over a world with
+// procedural detail (env/world_detail.h) gives its models the run's Embree
+// scene at coarse posts (ModelContext::frame_scene); each imaging model owns
+// a FrameTerrain, which keeps a DetailScene (render/detail_scene.h) prepared
+// for the frame about to be taken: rings of posts at half the frame's ground
+// sample distance under its footprint. Without a world, frames cast on the
+// run's ray caster as they always did.
+
+#include <Eigen/Core>
+
+#include <memory>
+
+#include "render/detail_scene.h"
+#include "render/ray_caster.h"
+#include "sim/scheduler.h"
+
+namespace trnsim {
+
+class FrameTerrain {
+ public:
+  explicit FrameTerrain(DetailSceneConfig config = {}) : config_(std::move(config)) {}
+
+  /// The caster for a frame of a sensor at (R_MS, p_MS_M), boresight +z of S,
+  /// full fields of view fov_x, fov_y [rad] over width x height pixels. Its
+  /// address stays the same over the run (renderers may hold it).
+  const RayCaster& Prepare(const ModelContext& ctx, const Eigen::Matrix3d& R_MS,
+                           const Eigen::Vector3d& p_MS_M, double fov_x_rad, double fov_y_rad,
+                           int width_px, int height_px);
+
+  /// The detail scene (null without a world or before the first Prepare()).
+  const DetailScene* scene() const { return scene_.get(); }
+
+ private:
+  DetailSceneConfig config_;
+  std::unique_ptr<DetailScene> scene_;
+};
+
+}  // namespace trnsim
