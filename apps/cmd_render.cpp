@@ -18,6 +18,7 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <sstream>
@@ -38,6 +39,7 @@
 #include "env/terrain_stack.h"
 #include "render/embree_scene.h"
 #include "sensors/camera.h"
+#include "sim/frame_terrain.h"
 #include "sim/run.h"
 #include "sim/scenario.h"
 
@@ -143,6 +145,7 @@ void RenderSingle(const RenderArgs& a) {
   if (world && renderer.empty()) renderer = "raycast";
   const CameraBackendChoice choice = ChooseRenderBackend(renderer, &cfg);
   std::unique_ptr<EmbreeScene> scene;
+  AlbedoMap albedo;  // a world's procedural albedo under the frame
   std::unique_ptr<SceneRenderer> backend;
   if (world) {
     // A world is drawn at the frame's resolution: its layers without a raster
@@ -152,7 +155,14 @@ void RenderSingle(const RenderArgs& a) {
     }
     scene = std::make_unique<EmbreeScene>(
         *terrain, PlanFrameScene(*terrain, L, X_LC.translation(), h, 0.5 * cfg.fov_rad, cfg.width));
-    backend = MakeCameraRenderer(cfg, choice, *terrain, L, nullptr, scene.get());
+    const Geodetic g =
+        L.GeodeticOfL(Eigen::Vector3d(X_LC.translation().x(), X_LC.translation().y(), 0.0));
+    const double half = 1.3 * h * std::tan(0.5 * cfg.fov_rad);
+    const double gsd = h * 2.0 * std::tan(0.5 * cfg.fov_rad) / cfg.width;
+    const bool has_albedo = FillWorldAlbedo(*terrain, L, g.lat_rad, g.lon_rad, half, 0.5 * gsd,
+                                            cfg.photometry.albedo, &albedo);
+    backend =
+        MakeCameraRenderer(cfg, choice, *terrain, L, has_albedo ? &albedo : nullptr, scene.get());
   } else {
     backend = MakeRenderer(cfg, choice, camera_node, *terrain, L, &scene);
   }

@@ -20,8 +20,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <memory>
 #include <string>
 
@@ -33,10 +35,13 @@
 #include "core/errors.h"
 #include "core/log.h"
 #include "core/output.h"
+#include "core/threads.h"
 #include "env/dem.h"
 #include "env/procedural.h"
 #include "env/terrain_stack.h"
 #include "env/world_detail.h"
+#include "hda/hda.h"
+#include "sim/hda_products.h"
 
 namespace trnsim::apps {
 namespace {
@@ -54,6 +59,17 @@ struct FeaturesArgs {
   std::string center;
   std::string size_m;
   double d_min_m = 1.0;
+  std::string out;
+};
+
+struct TruthArgs {
+  std::string world;
+  std::string center;
+  std::string size_m;
+  double spacing_m = 0.1;
+  double footprint_m = 12.0;
+  double max_slope_deg = 10.0;
+  double max_roughness_m = 0.3;
   std::string out;
 };
 
@@ -132,6 +148,66 @@ void RunGenerateWorld(const GenerateArgs& a) {
   opt.metadata["TRNSIM_SPACING_M"] = fmt::format("{}", a.spacing_m);
   WriteDem(ras, a.out, opt);
   spdlog::info("terrain generate: wrote {} ({} x {} posts)", a.out, grid.cols, grid.rows);
+}
+
+// Slope and roughness truth of a world at a footprint: the heights at the
+// grid's spacing (the detail its posts hold), then the hazard map's per-cell
+// rule without margins and its site selection (hda/hda.h), written as the
+// hazard products (sim/hda_products.h).
+void RunTruth(const TruthArgs& a) {
+  const Region reg = ParseRegion(a.center, a.size_m);
+  if (!(a.spacing_m >= 0.02 && a.spacing_m <= 1.0)) {
+    throw UsageError("--spacing-m must be in [0.02, 1] (the hazard grid's range)");
+  }
+  if (!(a.footprint_m >= 4.0 * a.spacing_m)) {
+    throw UsageError("--footprint-m must be at least 4 posts (4 * --spacing-m)");
+  }
+  if (!(std::min(reg.size_east_m, reg.size_north_m) >= a.footprint_m)) {
+    throw UsageError("--size-m must hold the footprint on both sides");
+  }
+  if (!(a.max_slope_deg > 0 && a.max_slope_deg < 90) || !(a.max_roughness_m > 0)) {
+    throw UsageError("--max-slope-deg must be in (0, 90) and --max-roughness-m > 0");
+  }
+  const auto world = OpenWorld(a.world);
+  const LandingFrame L(reg.lat_rad, reg.lon_rad);
+  ElevationGrid g;
+  g.resolution_m = a.spacing_m;
+  g.cols = static_cast<int>(std::floor(reg.size_east_m / a.spacing_m)) + 1;
+  g.rows = static_cast<int>(std::floor(reg.size_north_m / a.spacing_m)) + 1;
+  constexpr int64_t kMaxCells = 25'000'000;
+  if (static_cast<int64_t>(g.rows) * g.cols > kMaxCells) {
+    throw UsageError(
+        fmt::format("{} x {} cells exceed {}; ask a smaller --size-m or a larger "
+                    "--spacing-m",
+                    g.cols, g.rows, kMaxCells));
+  }
+  g.e0_m = -0.5 * (g.cols - 1) * a.spacing_m;
+  g.n0_m = -0.5 * (g.rows - 1) * a.spacing_m;
+  g.z_m.assign(static_cast<size_t>(g.rows) * g.cols, std::numeric_limits<float>::quiet_NaN());
+  const Ellipsoid& e = Ellipsoid::Moon();
+  ParallelFor(g.rows, CalcAvailableThreads(), [&](int i) {
+    for (int j = 0; j < g.cols; ++j) {
+      const Geodetic q = L.GeodeticOfL(Eigen::Vector3d(g.e_of(j), g.n_of(i), 0.0));
+      const double h = world->CalcHeightAt(q.lat_rad, q.lon_rad, a.spacing_m);
+      if (!std::isfinite(h)) continue;
+      g.z_m[g.index(i, j)] =
+          static_cast<float>(L.ToL(e.CalcCartesian({q.lat_rad, q.lon_rad, h})).z());
+    }
+  });
+  HdaConfig cfg;
+  cfg.vehicle.footprint_diameter_m = a.footprint_m;
+  cfg.vehicle.max_slope_rad = a.max_slope_deg * kDegToRad;
+  cfg.vehicle.max_roughness_m = a.max_roughness_m;
+  cfg.grid_resolution_m = a.spacing_m;
+  cfg.max_region_size_m = std::max(reg.size_east_m, reg.size_north_m);
+  cfg.roughness_margin_m = 0.0;
+  cfg.slope_margin_rad = 0.0;
+  cfg.site_margin_m = 0.0;
+  const HdaResult r = CalcHazardMapFromGrid(g, cfg, Eigen::Vector2d::Zero());
+  WriteHdaProducts(a.out, r, L, cfg);
+  spdlog::info("terrain truth: {} x {} cells at {} m, a {} m footprint: {}", g.cols, g.rows,
+               a.spacing_m, a.footprint_m, HdaStatusToString(r.status));
+  std::printf("%s\n", (std::filesystem::path(a.out) / "result.json").c_str());
 }
 
 void RunFeatures(const FeaturesArgs& a) {
@@ -301,6 +377,23 @@ void AddTerrainCommand(CliCommand& app) {
   f->add_option("--d-min-m", fa->d_min_m, "Smallest diameter listed [m]")->capture_default_str();
   f->add_option("--out", fa->out, "Output CSV")->required();
   f->callback([fa] { RunFeatures(*fa); });
+
+  auto ta = std::make_shared<TruthArgs>();
+  CliCommand* t = terrain->add_subcommand(
+      "truth",
+      "Slope and roughness truth of a world at a footprint: the hazard products (hazard, slope, "
+      "roughness, cost GeoTIFFs, result.json with the truly safest site) of its heights");
+  t->add_option("world", ta->world, "World (a `terrain:` stack, e.g. with detail layers)")
+      ->required();
+  t->add_option("--center", ta->center, "Region centre LAT,LON [deg]")->required();
+  t->add_option("--size-m", ta->size_m, "Region size E,N [m]")->required();
+  t->add_option("--spacing-m", ta->spacing_m, "Grid spacing [m], 0.02 to 1")->capture_default_str();
+  t->add_option("--footprint-m", ta->footprint_m, "Footprint diameter [m]")->capture_default_str();
+  t->add_option("--max-slope-deg", ta->max_slope_deg, "Slope limit [deg]")->capture_default_str();
+  t->add_option("--max-roughness-m", ta->max_roughness_m, "Roughness limit [m]")
+      ->capture_default_str();
+  t->add_option("--out", ta->out, "Output folder")->required();
+  t->callback([ta] { RunTruth(*ta); });
 
   auto q = std::make_shared<QueryArgs>();
   CliCommand* qc = terrain->add_subcommand(

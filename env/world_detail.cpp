@@ -105,6 +105,21 @@ WorldDetailConfig LoadWorldDetailConfig(const ConfigNode& node, double default_l
     node.Child("craters").Fail("list", "explicit craters belong in a procedural layer");
   }
   LoadProceduralFeatureConfigs(node, &cfg.craters, &cfg.rocks, &cfg.roughness);
+  if (node.Has("albedo")) {
+    const ConfigNode a = node.Child("albedo");
+    WorldAlbedoConfig& al = cfg.albedo;
+    a.Read("regional", &al.regional);
+    a.CheckRange("regional", al.regional, 0.0, 0.5);
+    a.Read("regional_scale_m", &al.regional_scale_m);
+    a.CheckRange("regional_scale_m", al.regional_scale_m, 1.0, 1e6);
+    a.Read("ejecta", &al.ejecta);
+    a.CheckRange("ejecta", al.ejecta, 0.0, 1.0);
+    a.Read("floor", &al.floor);
+    a.CheckRange("floor", al.floor, 0.0, 0.9);
+    a.Read("clamp", &al.clamp);
+    a.CheckRange("clamp", al.clamp, 0.0, 0.9);
+    a.Finish();
+  }
   node.Finish();
   try {
     cfg.Validate();
@@ -146,6 +161,7 @@ struct FeatureClass {
   double mean_count = 0;   // expected features per cell
   double footprint = 0;    // largest footprint radius [m]
   double mean_height = 0;  // expected mean height over the plane [m]
+  double mean_albedo = 0;  // expected mean albedo-factor term (craters)
   double Weight(double s) const { return Smoother((lo / s - 1.5) / 1.5); }
 };
 
@@ -253,17 +269,23 @@ WorldDetail::WorldDetail(const WorldDetailConfig& config)
       // the inverse-CDF variable of D and the uniform variable of tau.
       const double b = cc.sfd_exponent;
       const double pa = std::pow(c.lo, -b), pb = std::pow(c.hi, -b);
-      double vol = 0.0;
+      double vol = 0.0, alb = 0.0;
       const int nu = 48, nv = 24;
+      const WorldAlbedoConfig& al = cfg_.albedo;
       for (int iu = 0; iu < nu; ++iu) {
         const double D = std::pow(pa - (iu + 0.5) / nu * (pa - pb), -1.0 / b);
         const double R = 0.5 * D;
         for (int iv = 0; iv < nv; ++iv) {
           const double tau = CalcCraterTau(cc, D, (iv + 0.5) / nv);
           vol += CalcCraterDepth(D) * R * R * area_of(tau);
+          // The albedo terms of CalcAlbedoFactors integrated over the plane:
+          // pi R^2 (2.5 ejecta fresh^2 - 0.5 floor (1 - fresh)).
+          const double fresh = m.tau_cap > 0 ? 1.0 - std::clamp(tau / m.tau_cap, 0.0, 1.0) : 1.0;
+          alb += kPi * R * R * (2.5 * al.ejecta * fresh * fresh - 0.5 * al.floor * (1.0 - fresh));
         }
       }
       c.mean_height = density * vol / (nu * nv);
+      c.mean_albedo = density * alb / (nu * nv);
       m.craters.push_back(c);
     }
   }
@@ -647,6 +669,90 @@ std::vector<Rock> WorldDetail::RocksIn(double x_min, double x_max, double y_min,
       [&](const FeatureClass& c, int k, int64_t ix, int64_t iy, std::vector<Rock>* out) {
         DrawRocks(cfg_, impl_->rock_q, c, k, ix, iy, out);
       });
+}
+
+void WorldDetail::CalcAlbedoFactors(const Eigen::Matrix<double, 2, 3>& xy_of_grid, int cols,
+                                    int rows, double spacing_m, float* out) const {
+  if (cols <= 0 || rows <= 0) return;
+  const WorldAlbedoConfig& a = cfg_.albedo;
+  const Eigen::Matrix2d A = xy_of_grid.leftCols<2>();
+  const Eigen::Vector2d b = xy_of_grid.col(2);
+  const Eigen::Matrix2d A_inv = A.inverse();
+  auto xy = [&](double c, double r) -> Eigen::Vector2d { return A * Eigen::Vector2d(c, r) + b; };
+  std::vector<double> f(static_cast<size_t>(cols) * rows, 0.0);
+  // Regional: three octaves of the gradient noise (its own stream of the
+  // seed), normalised to unit RMS.
+  const uint64_t seed = Mix64(cfg_.seed ^ 0xA1BED0A1BED0ULL);
+  const double rms = CalcGradientNoiseRms() * std::sqrt(1.0 + 0.25 + 0.0625);
+  std::vector<double> x(cols), y(cols), n(cols);
+  for (int r = 0; r < rows; ++r) {
+    for (int o = 0; o < 3; ++o) {
+      const double l = a.regional_scale_m / (1 << o), amp = 1.0 / (1 << o);
+      for (int c = 0; c < cols; ++c) {
+        const Eigen::Vector2d p = xy(c, r);
+        x[c] = p.x() / l;
+        y[c] = p.y() / l;
+      }
+      CalcGradientNoiseRow(seed + static_cast<uint64_t>(o), x.data(), y.data(), cols, n.data());
+      for (int c = 0; c < cols; ++c)
+        f[static_cast<size_t>(r) * cols + c] += a.regional * amp * n[c] / rms;
+    }
+  }
+  // Craters (at least 2 posts across): bright ejecta out to 3 radii, fading
+  // as the crater degrades; a floor darkening as it does.
+  Eigen::Vector2d lo = xy(0, 0), hi = lo;
+  for (const Eigen::Vector2d& p : {xy(cols - 1, 0), xy(0, rows - 1), xy(cols - 1, rows - 1)}) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  // Whole size classes from 2 posts up, each less its expected mean, so that
+  // the field keeps its mean at every spacing (as the heights do). Class by
+  // class, each from the box its own ejecta can reach (1.5 of its largest
+  // diameter): small craters are not drawn kilometres around the grid.
+  const double grid_per_m = 1.0 / std::sqrt(std::abs(A.determinant()));
+  const double cap = impl_->tau_cap;
+  const std::vector<FeatureClass>& classes = impl_->craters;
+  for (size_t k = 0; k < classes.size(); ++k) {
+    const FeatureClass& cl = classes[k];
+    if (cl.lo < 2.0 * spacing_m) continue;
+    for (double& v : f) v -= cl.mean_albedo;
+    const double reach = 1.5 * cl.hi;
+    const bool last = k + 1 == classes.size();
+    for (const Crater& q :
+         CratersIn(lo.x() - reach, hi.x() + reach, lo.y() - reach, hi.y() + reach, cl.lo)) {
+      if (q.diameter_m < cl.lo || (q.diameter_m >= cl.hi && !last)) continue;
+      const double R = 0.5 * q.diameter_m;
+      const Eigen::Vector2d g = A_inv * (Eigen::Vector2d(q.x_m, q.y_m) - b);
+      const double reach_px = 3.0 * R * grid_per_m + 1.0;
+      const int c0 = std::max(0, static_cast<int>(std::floor(g.x() - reach_px)));
+      const int c1 = std::min(cols - 1, static_cast<int>(std::ceil(g.x() + reach_px)));
+      const int r0 = std::max(0, static_cast<int>(std::floor(g.y() - reach_px)));
+      const int r1 = std::min(rows - 1, static_cast<int>(std::ceil(g.y() + reach_px)));
+      // Freshness 1 (tau 0) to 0 (the most degraded, tau_max).
+      const double fresh = cap > 0 ? 1.0 - std::clamp(q.tau / cap, 0.0, 1.0) : 1.0;
+      for (int r = r0; r <= r1; ++r) {
+        for (int c = c0; c <= c1; ++c) {
+          const double d = (xy(c, r) - Eigen::Vector2d(q.x_m, q.y_m)).norm() / R;
+          double& v = f[static_cast<size_t>(r) * cols + c];
+          if (d < 1.0) {
+            v += 0.5 * a.ejecta * fresh * fresh - a.floor * (1.0 - fresh) * (1.0 - d * d);
+          } else if (d < 3.0) {
+            const double t = 1.0 - 0.5 * (d - 1.0);
+            v += a.ejecta * fresh * fresh * t * t;
+          }
+        }
+      }
+    }
+  }
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < cols; ++c) {
+      const Eigen::Vector2d p = xy(c, r);
+      const size_t k = static_cast<size_t>(r) * cols + c;
+      out[k] = InCoverage(p.x(), p.y())
+                   ? static_cast<float>(1.0 + std::clamp(f[k], -a.clamp, a.clamp))
+                   : 1.0f;
+    }
+  }
 }
 
 DetailCacheStats WorldDetail::cache_stats() const {

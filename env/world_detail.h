@@ -80,6 +80,18 @@ class SiteProjection {
   Eigen::Vector3d n0_, e0_, u0_;
 };
 
+/// The procedural albedo field, as factors about the camera's normal albedo
+/// (1 = the photometry's own): a regional variation, bright ejecta around
+/// fresh craters and dark floors in degraded ones, deterministic per seed.
+struct WorldAlbedoConfig {
+  double regional = 0.12;            ///< amplitude of the regional fBm (fraction)
+  double regional_scale_m = 4000.0;  ///< its longest wavelength (3 octaves down)
+  double ejecta = 0.25;              ///< brightening at a fresh crater's rim, out to 3 radii
+  double floor = 0.15;               ///< darkening of a fully degraded crater's floor
+  /// The factors stay in [1 - clamp, 1 + clamp].
+  double clamp = 0.3;
+};
+
 struct WorldDetailConfig {
   double site_lat_rad = 0.0;  // projection centre
   double site_lon_rad = 0.0;
@@ -97,6 +109,7 @@ struct WorldDetailConfig {
   RoughnessConfig roughness;    // min_wavelength 0: 4 finest_m
   double cache_mb = 256.0;      // tile cache cap
   double blend_margin_m = 0.0;  // 0: 5 % of the smaller side
+  WorldAlbedoConfig albedo;
 
   /// Throws std::invalid_argument for inconsistent values.
   void Validate() const;
@@ -105,7 +118,8 @@ struct WorldDetailConfig {
 /// Reads a WorldDetailConfig from a mapping (keys: site_lat_deg, site_lon_deg,
 /// center_m [east, north], size_m [east, north], finest_m, seed, cache_mb,
 /// blend_margin_m, craters{...}, rocks{...}, roughness{...} as in
-/// env/procedural.h); `site_lat_deg`/`site_lon_deg` default to the arguments.
+/// env/procedural.h, albedo{regional, regional_scale_m, ejecta, floor,
+/// clamp}); `site_lat_deg`/`site_lon_deg` default to the arguments.
 WorldDetailConfig LoadWorldDetailConfig(const ConfigNode& node, double default_site_lat_rad = 0.0,
                                         double default_site_lon_rad = 0.0);
 
@@ -130,6 +144,13 @@ class WorldDetail {
 
   const WorldDetailConfig& config() const { return cfg_; }
   const SiteProjection& projection() const { return proj_; }
+  /// Albedo factors (WorldAlbedoConfig) at the posts of a grid whose post
+  /// (c, r) lies at plane point xy_of_grid * (c, r, 1) (an affine map, which
+  /// any grid a few km wide in a local tangent frame is, to millimetres):
+  /// out[r * cols + c], for posts `spacing_m` apart (craters under 2 posts
+  /// are left out). Outside the coverage: 1.
+  void CalcAlbedoFactors(const Eigen::Matrix<double, 2, 3>& xy_of_grid, int cols, int rows,
+                         double spacing_m, float* out) const;
 
   /// Exact detail height [m] at plane point (x, y) for post spacing s
   /// (s <= finest_m means the finest level).

@@ -112,6 +112,7 @@ bool DetailScene::Prepare(const DetailView& view) {
   inner_half_m_ = CalcInscribedHalfWidth(view.lat_rad, last_half, last_spacing);
   stats_.spacing_m = spacing0;
   stats_.half_width_m = std::min(half0, max_half);
+  ring0_ = {view.lat_rad, view.lon_rad, stats_.half_width_m, spacing0};
   stats_.posts = rings_->stats().posts;
   stats_.last_build_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -97,6 +97,9 @@ class DetailScene final : public RayCaster {
   void CalcOccludedBatch(std::span<const Ray> rays, std::span<uint8_t> occluded) const override;
 
   const DetailSceneStats& stats() const { return stats_; }
+  /// Ring 0 as built: its centre, half width and post spacing (all 0 before
+  /// the first build).
+  const DetailView& ring0() const { return ring0_; }
   /// The rings' layers now (coarse first); empty before the first Prepare().
   std::vector<SceneLayer> layers() const;
   /// Half width [m] of the square prism, in L about the view's centre, inside
@@ -114,6 +117,7 @@ class DetailScene final : public RayCaster {
   std::unique_ptr<LandingFrame> frame_;  // L at the rings' centre
   double inner_half_m_ = 0.0;
   DetailSceneStats stats_;
+  DetailView ring0_;
   bool warned_coarsened_ = false;
 };
 

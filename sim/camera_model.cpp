@@ -66,6 +66,11 @@ class CameraModel final : public ScheduledModel {
                                        config_.width, config_.height);
     }
     EnsureCamera(*ctx.terrain, caster, g, std::max(h, 1.0), ctx.frame_scene != nullptr);
+    if (ctx.frame_scene != nullptr && choice_->backend == CameraBackend::kRayCast) {
+      // The world's albedo under this frame's rings (sim/frame_terrain.h).
+      frame_terrain_.UpdateAlbedo(*ctx.terrain, *mesh_frame_, config_.photometry.albedo,
+                                  &albedo_map_);
+    }
     const Eigen::Vector3d to_sun_M =
         sun_M_ ? *sun_M_ : CalcSunDirectionFromAzEl(*ctx.landing_frame, sun_az_rad_, sun_el_rad_);
     if (sun_M_ && frames_taken_ == 0) {
@@ -122,9 +127,11 @@ class CameraModel final : public ScheduledModel {
       // it) covers the whole terrain: one renderer for the whole run.
       if (camera_ != nullptr) return;
       mesh_frame_ = std::make_unique<LandingFrame>(g.lat_rad, g.lon_rad);
-      camera_ = std::make_unique<Camera>(
-          config_, MakeCameraRenderer(config_, *choice_, terrain, *mesh_frame_, nullptr, caster),
-          terrain, *mesh_frame_, *choice_);
+      camera_ =
+          std::make_unique<Camera>(config_,
+                                   MakeCameraRenderer(config_, *choice_, terrain, *mesh_frame_,
+                                                      world ? &albedo_map_ : nullptr, caster),
+                                   terrain, *mesh_frame_, *choice_);
       return;
     }
     const double ifov = 2.0 * std::tan(0.5 * config_.fov_rad) / config_.width;
@@ -148,10 +155,14 @@ class CameraModel final : public ScheduledModel {
     CameraConfig c = config_;
     c.mesh.finest_spacing_m = spacing;
     c.mesh.half_width_m = half_width;
+    const bool albedo =
+        world && FillWorldAlbedo(terrain, *mesh_frame_, g.lat_rad, g.lon_rad, half_width, spacing,
+                                 config_.photometry.albedo, &albedo_map_);
     // A new renderer and camera (the frames taken are already written).
-    camera_ = std::make_unique<Camera>(
-        c, MakeCameraRenderer(c, *choice_, terrain, *mesh_frame_, nullptr, nullptr), terrain,
-        *mesh_frame_, *choice_);
+    camera_ = std::make_unique<Camera>(c,
+                                       MakeCameraRenderer(c, *choice_, terrain, *mesh_frame_,
+                                                          albedo ? &albedo_map_ : nullptr, nullptr),
+                                       terrain, *mesh_frame_, *choice_);
     mesh_height_m_ = h;
     mesh_spacing_m_ = spacing;
     mesh_half_width_m_ = half_width;
@@ -176,6 +187,7 @@ class CameraModel final : public ScheduledModel {
   double mesh_spacing_m_ = 0.0;
   double mesh_half_width_m_ = 0.0;
   FrameTerrain frame_terrain_;
+  AlbedoMap albedo_map_;  // over a world: its albedo where the frames look
   int mesh_builds_ = 0;
   long frames_taken_ = 0;
   std::filesystem::path out_dir_;

@@ -12,6 +12,7 @@
 #include <memory>
 
 #include "render/detail_scene.h"
+#include "render/photometry.h"
 #include "render/ray_caster.h"
 #include "sim/scheduler.h"
 
@@ -31,9 +32,26 @@ class FrameTerrain {
   /// The detail scene (null without a world or before the first Prepare()).
   const DetailScene* scene() const { return scene_.get(); }
 
+  /// After Prepare(): when the rings were rebuilt, refills `map` (in the
+  /// renderer's frame L) with the world's albedo over ring 0 (FillWorldAlbedo);
+  /// returns whether `map` holds an albedo map.
+  bool UpdateAlbedo(const TerrainSource& terrain, const LandingFrame& L, double normal_albedo,
+                    AlbedoMap* map);
+
  private:
   DetailSceneConfig config_;
   std::unique_ptr<DetailScene> scene_;
+  int albedo_builds_ = -1;  // the scene's build count the map was made for
 };
+
+/// The procedural albedo of a world's detail layers (env/world_detail.h,
+/// WorldAlbedoConfig: the product of their factors) times `normal_albedo`,
+/// as an albedo map in L over the box holding the square of half width
+/// `half_width_m` (East/North at its centre) about (lat, lon), with posts
+/// about `spacing_m` apart (at most 1024 a side). Returns false (map left
+/// alone) when `terrain` has no detail layer.
+bool FillWorldAlbedo(const TerrainSource& terrain, const LandingFrame& L, double lat_rad,
+                     double lon_rad, double half_width_m, double spacing_m, double normal_albedo,
+                     AlbedoMap* map);
 
 }  // namespace trnsim

@@ -403,6 +403,11 @@ std::string FormatDetail(const WorldDetailConfig& d, const std::string& indent) 
       indent, FormatDouble(d.center_east_m), FormatDouble(d.center_north_m), indent,
       FormatDouble(d.size_east_m), FormatDouble(d.size_north_m), indent, FormatDouble(d.finest_m),
       indent, d.seed, indent, FormatDouble(d.cache_mb), indent, FormatDouble(d.blend_margin_m));
+  const WorldAlbedoConfig& a = d.albedo;
+  out += fmt::format(
+      "{}albedo: {{regional: {}, regional_scale_m: {}, ejecta: {}, floor: {}, clamp: {}}}\n",
+      indent, FormatDouble(a.regional), FormatDouble(a.regional_scale_m), FormatDouble(a.ejecta),
+      FormatDouble(a.floor), FormatDouble(a.clamp));
   return out + FormatFeatures(d.craters, d.rocks, d.roughness, indent, false);
 }
 

@@ -105,8 +105,13 @@ class TrnModel final : public ScheduledModel {
                                        "trn model: ray cast on the run's scene"};
       camera_ = std::make_unique<Camera>(
           cfg_.camera,
-          MakeCameraRenderer(cfg_.camera, choice, *ctx.terrain, *frame_, nullptr, &caster),
+          MakeCameraRenderer(cfg_.camera, choice, *ctx.terrain, *frame_,
+                             ctx.frame_scene != nullptr ? &albedo_map_ : nullptr, &caster),
           *ctx.terrain, *frame_, choice);
+    }
+    if (ctx.frame_scene != nullptr) {  // the world's albedo under the frame's rings
+      frame_terrain_.UpdateAlbedo(*ctx.terrain, *frame_, cfg_.camera.photometry.albedo,
+                                  &albedo_map_);
     }
     const Eigen::Vector3d to_sun_M = CalcSunDirectionFromAzEl(L, cfg_.sun_az_rad, cfg_.sun_el_rad);
     const CameraFrame f = camera_->CalcFrame(X_MC, to_sun_M, t, &rng_);
@@ -300,6 +305,7 @@ class TrnModel final : public ScheduledModel {
   std::unique_ptr<LandingFrame> frame_;
   std::unique_ptr<Camera> camera_;
   FrameTerrain frame_terrain_;
+  AlbedoMap albedo_map_;
   std::unique_ptr<AtomicOutputFile> index_;
   long frames_ = 0;
 };

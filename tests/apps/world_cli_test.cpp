@@ -11,6 +11,7 @@
 #include <sstream>
 #include <string>
 
+#include "core/output.h"
 #include "env/dem.h"
 #include "render/image_io.h"
 #include "tests/test_util.h"
@@ -137,7 +138,9 @@ TEST(WorldCli, FramesFromOneAndTenKilometresAgreeWhereTheyOverlap) {
       b.push_back(img[1].pixels[static_cast<size_t>(c - m / 2 + R) * img[1].width + c - m / 2 + C]);
     }
   }
-  EXPECT_GE(testing::CalcCorrelation(a, b), 0.9);
+  const double ncc = testing::CalcCorrelation(a, b);
+  RecordProperty("ncc", std::to_string(ncc));
+  EXPECT_GE(ncc, 0.9);
 }
 
 TEST(WorldCli, TheHazardLidarSeesTheWorldsDetailUnderItsFootprint) {
@@ -164,6 +167,51 @@ TEST(WorldCli, TheHazardLidarSeesTheWorldsDetailUnderItsFootprint) {
   r = RunCli("lidar --terrain " + World() + " --dem " + World() +
              " --pose \"0 0 300 0 0 0\" --out " + (dir / "x").string());
   EXPECT_EQ(r.exit_code, 2) << r.output;
+}
+
+TEST(WorldCli, SlopeAndRoughnessTruthAtAnyFootprint) {
+  const fs::path dir = testing::MakeTempDir("world_truth");
+  // The world at the site: a 12 m footprint (LSAM) and a 3 m one.
+  auto r = RunCli("terrain truth " + World() +
+                  " --center 0,23.5 --size-m 60,60 --spacing-m 0.1 --footprint-m 12 --out " +
+                  (dir / "lsam").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = RunCli("terrain truth " + World() +
+             " --center 0,23.5 --size-m 60,60 --spacing-m 0.1 --footprint-m 3 --out " +
+             (dir / "small").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* f : {"hazard.tif", "slope.tif", "roughness.tif", "cost.tif", "hazard.png"}) {
+    EXPECT_TRUE(fs::exists(dir / "lsam" / f)) << f;
+  }
+  const nlohmann::json big = nlohmann::json::parse(ReadTextFile(dir / "lsam" / "result.json"));
+  const nlohmann::json small = nlohmann::json::parse(ReadTextFile(dir / "small" / "result.json"));
+  ASSERT_EQ(big["status"], "ok") << big.dump();
+  // The truly safest site passes the limits, and the rough ground makes a
+  // part of the map hazardous; a larger footprint finds more of it.
+  EXPECT_LE(big["site"]["slope_deg"].get<double>(), 10.0);
+  EXPECT_LE(big["site"]["roughness_m"].get<double>(), 0.3);
+  const double hb = big["hazard_fraction"].get<double>(),
+               hs = small["hazard_fraction"].get<double>();
+  EXPECT_GT(hb, 0.01);
+  EXPECT_LT(hb, 0.99);
+  EXPECT_GT(hb, hs);
+  // The bare ellipsoid at 89.5 S: no slope, no roughness, no hazard but the
+  // map's border band (cells whose neighbourhood leaves the map: 6 %).
+  const fs::path flat = dir / "flat.yaml";
+  std::ofstream(flat) << "terrain:\n  site: {lat_deg: -89.5, lon_deg: 45}\n  base: ellipsoid\n";
+  r = RunCli("terrain truth " + flat.string() +
+             " --center -89.5,45 --size-m 30,30 --spacing-m 0.2 --footprint-m 12 --out " +
+             (dir / "flat").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json f = nlohmann::json::parse(ReadTextFile(dir / "flat" / "result.json"));
+  EXPECT_LT(f["hazard_fraction"].get<double>(), 0.07);
+  EXPECT_LT(f["site"]["slope_deg"].get<double>(), 0.01);
+  EXPECT_LT(f["site"]["roughness_m"].get<double>(), 1e-3);
+  // Bad input: one line, exit 2.
+  r = RunCli("terrain truth " + World() + " --center 0,23.5 --size-m 60,60 --spacing-m 5 --out " +
+             (dir / "bad").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("--spacing-m"), std::string::npos) << r.output;
 }
 
 }  // namespace

@@ -291,6 +291,83 @@ TEST(WorldDetailTerrain, ASiteAtThePoleWorksLikeOneAtTheEquator) {
   EXPECT_LT(std::abs(ha - hb), 0.5);
 }
 
+TEST(WorldDetail, AlbedoVariesAboutTheNormalAlbedoWithBrightFreshEjectaAndDarkOldFloors) {
+  const WorldDetail w(SmallConfig());
+  // A 1200 m x 1200 m grid at 2 m posts about the plane's origin.
+  constexpr int n = 601;
+  constexpr double s = 2.0;
+  Eigen::Matrix<double, 2, 3> A;
+  A << s, 0, -600.0, 0, s, -600.0;
+  std::vector<float> f(n * n), again(n * n);
+  w.CalcAlbedoFactors(A, n, n, s, f.data());
+  w.CalcAlbedoFactors(A, n, n, s, again.data());
+  EXPECT_EQ(0, std::memcmp(f.data(), again.data(), f.size() * sizeof(float)));
+  double sum = 0, sum2 = 0, lo = 9, hi = -9;
+  for (float v : f) {
+    sum += v;
+    sum2 += v * v;
+    lo = std::min(lo, static_cast<double>(v));
+    hi = std::max(hi, static_cast<double>(v));
+  }
+  const double mean = sum / f.size(), rms = std::sqrt(sum2 / f.size() - mean * mean);
+  RecordProperty("albedo_mean", std::to_string(mean));
+  RecordProperty("albedo_rms", std::to_string(rms));
+  RecordProperty("albedo_range", std::to_string(lo) + " " + std::to_string(hi));
+  // +-20-30 % about the normal albedo, clamped at 30 %.
+  EXPECT_NEAR(mean, 1.0, 0.08);
+  EXPECT_GT(rms, 0.05);
+  EXPECT_LT(rms, 0.2);
+  EXPECT_GE(lo, 0.7 - 1e-6);
+  EXPECT_LE(hi, 1.3 + 1e-6);
+  EXPECT_LT(lo, 0.85);
+  EXPECT_GT(hi, 1.15);
+  // A window of the grid on its own gives the same factors.
+  Eigen::Matrix<double, 2, 3> B = A;
+  B.col(2) += Eigen::Vector2d(100 * s, 50 * s);
+  std::vector<float> win(50 * 40);
+  w.CalcAlbedoFactors(B, 50, 40, s, win.data());
+  for (int r = 0; r < 40; ++r) {
+    for (int c = 0; c < 50; ++c) {
+      ASSERT_FLOAT_EQ(win[r * 50 + c], f[(r + 50) * n + (c + 100)]) << r << " " << c;
+    }
+  }
+  // Fresh craters' rims are brighter than their surroundings at 3 radii;
+  // degraded craters' floors darker.
+  auto at = [&](double x, double y) {
+    const int c = static_cast<int>(std::lround((x + 600.0) / s));
+    const int r = static_cast<int>(std::lround((y + 600.0) / s));
+    return (c >= 0 && c < n && r >= 0 && r < n) ? f[r * n + c] : std::nanf("");
+  };
+  double fresh_gain = 0, old_gain = 0;
+  int fresh = 0, old = 0;
+  for (const Crater& q : w.CratersIn(-450, 450, -450, 450, 24.0)) {
+    const double R = 0.5 * q.diameter_m;
+    double rim = 0, far = 0, floor = 0;
+    for (int k = 0; k < 8; ++k) {
+      const double t = k * kPi / 4;
+      rim += at(q.x_m + 1.1 * R * std::cos(t), q.y_m + 1.1 * R * std::sin(t)) / 8;
+      far += at(q.x_m + 3.2 * R * std::cos(t), q.y_m + 3.2 * R * std::sin(t)) / 8;
+      floor += at(q.x_m + 0.3 * R * std::cos(t), q.y_m + 0.3 * R * std::sin(t)) / 8;
+    }
+    if (!std::isfinite(rim + far + floor)) continue;
+    // tau runs from 0 (fresh) to the config's tau_max.
+    const double cap = SmallConfig().craters.tau_max;
+    if (q.tau < 0.3 * cap) {
+      fresh_gain += rim - far;
+      ++fresh;
+    } else if (q.tau > 0.7 * cap) {
+      old_gain += floor - far;
+      ++old;
+    }
+  }
+  ASSERT_GT(fresh, 3);
+  ASSERT_GT(old, 3);
+  RecordProperty("fresh_rim_gain", std::to_string(fresh_gain / fresh));
+  RecordProperty("old_floor_gain", std::to_string(old_gain / old));
+  EXPECT_GT(fresh_gain / fresh, 0.05);
+  EXPECT_LT(old_gain / old, -0.03);
+}
+
 TEST(WorldDetailConfig, LoadsAsAStackLayerAndNamesABadKey) {
   const ConfigNode ok = ConfigNode::LoadString(
       "site: {lat_deg: -89.5, lon_deg: 10.0}\n"

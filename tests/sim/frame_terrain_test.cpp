@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <vector>
@@ -93,6 +94,27 @@ TEST(FrameTerrain, CameraLidarAndBeamsSeeTheSameSurface) {
   EXPECT_LT(rms_cam, 0.02) << rms_cam;
   EXPECT_LT(rms_lid, 0.05) << rms_lid;
   EXPECT_GT(rms_lid, 0.0);
+
+  // The world's albedo under the camera's ring 0, about the normal albedo.
+  AlbedoMap map;
+  ASSERT_TRUE(camera.UpdateAlbedo(terrain, L, 0.12, &map));
+  map.Validate();
+  EXPECT_GE((map.cols - 1) * map.spacing_m, 2.0 * camera.scene()->ring0().half_width_m - 1e-6);
+  double sum = 0.0, lo = 1.0, hi = 0.0;
+  for (float v : map.values) {
+    sum += v;
+    lo = std::min(lo, static_cast<double>(v));
+    hi = std::max(hi, static_cast<double>(v));
+  }
+  EXPECT_NEAR(sum / map.values.size(), 0.12, 0.03);
+  EXPECT_GE(lo, 0.7 * 0.12 - 1e-6);
+  EXPECT_LE(hi, 1.3 * 0.12 + 1e-6);
+  EXPECT_GT(hi - lo, 0.01);
+  const std::vector<float> before = map.values;
+  ASSERT_TRUE(camera.UpdateAlbedo(terrain, L, 0.12, &map));  // no rebuild: kept
+  EXPECT_EQ(map.values, before);
+  TerrainStack bare;
+  EXPECT_FALSE(FillWorldAlbedo(bare, L, L.lat_rad(), L.lon_rad(), 50.0, 1.0, 0.12, &map));
 
   // Without a world (no frame scene) a frame casts on the run's caster.
   ModelContext plain = ctx;
