@@ -53,7 +53,7 @@ World MakeScenes(double lat_deg, double lon_deg) {
   w.L = std::make_unique<LandingFrame>(lat_deg * kDeg, lon_deg * kDeg);
   // The outer scene at coarse posts (~24 m over the detail's box).
   w.outer = std::make_unique<EmbreeScene>(*w.terrain,
-                                          PlanSceneLayers(*w.terrain, *w.L, {}, 0.25, 250'000));
+                                          PlanSceneLayers(*w.terrain, *w.L, {}, 1.0, 250'000));
   return w;
 }
 
@@ -74,7 +74,7 @@ Ray RayFromL(const LandingFrame& L, const Eigen::Vector3d& from_L, const Eigen::
 TEST(DetailScene, InsideItsPrismItIsTheRingsSurfaceAndOutsideTheOuterScenes) {
   World w = MakeScenes(5.0, 30.0);
   DetailScene scene(*w.terrain, *w.outer, TwoRings());
-  const DetailView view{5.0 * kDeg, 30.0 * kDeg, 150.0, 0.5};
+  const DetailView view{5.0 * kDeg, 30.0 * kDeg, 150.0, 1.0};
   ASSERT_TRUE(scene.Prepare(view));
   ASSERT_GT(scene.inner_half_width_m(), 150.0);
   // The rings alone, as their own scene: the reference inside the prism
@@ -117,7 +117,7 @@ TEST(DetailScene, InsideItsPrismItIsTheRingsSurfaceAndOutsideTheOuterScenes) {
 TEST(DetailScene, ARayFromOutsideThePrismMeetsTheRingsWhereItEntersThem) {
   World w = MakeScenes(5.0, 30.0);
   DetailScene scene(*w.terrain, *w.outer);
-  ASSERT_TRUE(scene.Prepare({5.0 * kDeg, 30.0 * kDeg, 150.0, 0.5}));
+  ASSERT_TRUE(scene.Prepare({5.0 * kDeg, 30.0 * kDeg, 150.0, 1.0}));
   ASSERT_EQ(scene.layers().size(), 3u);  // the default: three rings
   const EmbreeScene rings(*w.terrain, scene.layers());
   // From 2 km east, 600 m up, down to points inside the prism: the outer
@@ -138,7 +138,7 @@ TEST(DetailScene, ARayFromOutsideThePrismMeetsTheRingsWhereItEntersThem) {
 TEST(DetailScene, TheCoarseSurfaceUnderTheRingsCastsNoShadow) {
   World w = MakeScenes(5.0, 30.0);
   DetailScene scene(*w.terrain, *w.outer);
-  ASSERT_TRUE(scene.Prepare({5.0 * kDeg, 30.0 * kDeg, 150.0, 0.5}));
+  ASSERT_TRUE(scene.Prepare({5.0 * kDeg, 30.0 * kDeg, 150.0, 1.0}));
   const EmbreeScene rings(*w.terrain, scene.layers());
   // Points of the fine surface, shadow rays towards a sun 40 deg up in the
   // east: the composite agrees with the rings alone (the rays leave the
@@ -183,16 +183,16 @@ TEST(DetailScene, PrepareKeepsTheRingsWhileTheyServeTheViewAndRebuildsOtherwise)
     (void)e;
     return DetailView{g.lat_rad, g.lon_rad, half, spacing};
   };
-  EXPECT_TRUE(scene.Prepare(view_at(0.0, 100.0, 0.5)));
-  EXPECT_FALSE(scene.Prepare(view_at(0.0, 100.0, 0.5)));   // the same view
-  EXPECT_FALSE(scene.Prepare(view_at(10.0, 100.0, 0.8)));  // a little further, coarser
-  EXPECT_TRUE(scene.Prepare(view_at(10.0, 100.0, 0.3)));   // finer posts needed
-  EXPECT_TRUE(scene.Prepare(view_at(10.0, 100.0, 1.0)));   // rings > 2x too fine
-  EXPECT_TRUE(scene.Prepare(view_at(400.0, 100.0, 1.0)));  // footprint left the rings
+  EXPECT_TRUE(scene.Prepare(view_at(0.0, 100.0, 1.0)));
+  EXPECT_FALSE(scene.Prepare(view_at(0.0, 100.0, 1.0)));   // the same view
+  EXPECT_FALSE(scene.Prepare(view_at(10.0, 100.0, 1.6)));  // a little further, coarser
+  EXPECT_TRUE(scene.Prepare(view_at(10.0, 100.0, 0.6)));   // finer posts needed
+  EXPECT_TRUE(scene.Prepare(view_at(10.0, 100.0, 2.0)));   // rings > 2x too fine
+  EXPECT_TRUE(scene.Prepare(view_at(400.0, 100.0, 2.0)));  // footprint left the rings
   EXPECT_FALSE(scene.Prepare({kPi, 0.0, 100.0, 0.0}));     // no spacing: ignored
   EXPECT_EQ(scene.stats().builds, 4);
   EXPECT_EQ(scene.stats().reuses, 2);
-  EXPECT_DOUBLE_EQ(scene.stats().spacing_m, 1.0);
+  EXPECT_DOUBLE_EQ(scene.stats().spacing_m, 2.0);
   // A footprint that needs more posts than a ring may hold is coarsened.
   DetailSceneConfig small = TwoRings();
   small.max_posts_per_ring = 10'000;
@@ -206,12 +206,13 @@ TEST(DetailScene, PrepareKeepsTheRingsWhileTheyServeTheViewAndRebuildsOtherwise)
 TEST(DetailScene, AViewNearThePoleGetsRingsThatStopShortOfIt) {
   World w = MakeScenes(-89.5, 45.0);
   DetailScene scene(*w.terrain, *w.outer);
-  // 5 km from the pole, a 4 km footprint: ring 1 (8x wider) would cross the
-  // pole and is clamped; rays there still hit (the rings, then the outer
+  // 10 km from the pole, a 2 km footprint: ring 2 (64x wider) would cross
+  // the pole and is clamped; rays there still hit (the rings, then the outer
   // scene).
   const Geodetic g = w.L->GeodeticOfL(Eigen::Vector3d(0.0, -10000.0, 0.0));
   ASSERT_LT(g.lat_rad, -89.8 * kDeg);
-  ASSERT_TRUE(scene.Prepare({g.lat_rad, g.lon_rad, 2000.0, 2.0}));
+  ASSERT_TRUE(scene.Prepare({g.lat_rad, g.lon_rad, 1000.0, 4.0}));
+  EXPECT_EQ(scene.stats().coarsened, 0);
   for (const SceneLayer& l : scene.layers()) {
     EXPECT_GT(l.grid.lat_of_row(l.grid.rows - 1), -kPi / 2) << l.name;
     EXPECT_LT(l.grid.lat_of_row(0), kPi / 2) << l.name;

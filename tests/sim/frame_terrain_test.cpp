@@ -42,7 +42,7 @@ TEST(FrameTerrain, CameraLidarAndBeamsSeeTheSameSurface) {
   const LandingFrame L(c.site_lat_rad, c.site_lon_rad);
   // The run's pieces (sim/run.cpp): the scene at coarse posts, the beams'
   // march with levels of detail and a 1 mrad footprint.
-  const EmbreeScene scene(terrain, PlanSceneLayers(terrain, L, {}, 0.25, 200'000));
+  const EmbreeScene scene(terrain, PlanSceneLayers(terrain, L, {}, 1.0, 200'000));
   RayMarchConfig rc;
   rc.lod_fraction = 0.02;
   rc.footprint_rad = 1e-3;
