@@ -35,10 +35,11 @@ double CalcInscribedHalfWidth(double lat_rad, double half_m, double spacing_m) {
 DetailScene::DetailScene(const TerrainSource& terrain, const RayCaster& outer,
                          DetailSceneConfig config)
     : terrain_(terrain), outer_(outer), config_(std::move(config)) {
-  if (config_.rings < 1 || !(config_.ring_ratio > 1.0) || !(config_.margin >= 1.0) ||
-      config_.max_posts_per_ring < 16) {
+  if (config_.rings < 1 || !(config_.ring_ratio > 1.0) || !(config_.width_ratio > 1.0) ||
+      !(config_.margin >= 1.0) || config_.max_posts_per_ring < 16) {
     throw ConfigError("", 0, "detail_scene",
-                      "needs rings >= 1, ring_ratio > 1, margin >= 1 and max_posts_per_ring >= 16");
+                      "needs rings >= 1, ring_ratio > 1, width_ratio > 1, margin >= 1 and "
+                      "max_posts_per_ring >= 16");
   }
 }
 
@@ -99,7 +100,7 @@ bool DetailScene::Prepare(const DetailView& view) {
                       MakeLocalLayerGrid(*frame, LocalLayerSpec{half, spacing}), 0});
     last_half = half;
     last_spacing = spacing;
-    half = std::min(half * config_.ring_ratio, max_half);
+    half = std::min(half * config_.width_ratio, max_half);
     spacing *= config_.ring_ratio;
   }
   if (layers.empty()) return false;            // at the pole itself: the outer caster alone

@@ -12,7 +12,8 @@
 // sample distance). Prepare() keeps the rings when they still serve the view
 // (the footprint inside the fine ring, the spacing fine enough and not more
 // than twice too fine), and otherwise rebuilds them over the footprint: ring
-// 0 at the spacing asked, each outer ring ring_ratio times coarser and wider,
+// 0 at the spacing asked, each outer ring ring_ratio times coarser and
+// width_ratio times wider,
 // sampled through TerrainSource::CalcHeightAt (so each ring holds the detail
 // its posts can carry, from the world's tile cache).
 //
@@ -43,10 +44,13 @@ namespace trnsim {
 
 struct DetailSceneConfig {
   /// Rings (>= 1): ring 0 under the footprint, each next one ring_ratio
-  /// times coarser and wider (three: shadows at a sun 2 deg up come from
-  /// kilometres away).
+  /// times coarser and width_ratio times wider (three: shadows at a sun 2 deg
+  /// up come from kilometres away). A width_ratio of 4 gives each outer ring
+  /// a quarter of ring 0's posts: frames over warm tiles take half the time,
+  /// over cold ones two thirds (`bench_camera BM_WorldFrame`).
   int rings = 3;
   double ring_ratio = 8.0;
+  double width_ratio = 8.0;
   /// Ring 0's half width over the footprint's (room for the frame's edges,
   /// its PSF and the shadows of what stands just outside).
   double margin = 1.15;

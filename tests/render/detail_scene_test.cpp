@@ -57,10 +57,12 @@ World MakeScenes(double lat_deg, double lon_deg) {
   return w;
 }
 
-// Two rings (ring 1 8x wider): the prism's edge within the 12 km world.
+// Two rings (ring 1 8x coarser and wider): the prism's edge within the
+// 12 km world.
 DetailSceneConfig TwoRings() {
   DetailSceneConfig c;
   c.rings = 2;
+  c.width_ratio = 8.0;
   return c;
 }
 
