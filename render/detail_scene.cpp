@@ -149,6 +149,27 @@ void DetailScene::CalcPrismSpan(const Ray& ray, double* t_in, double* t_out) con
   *t_out = hi;
 }
 
+template <typename Add>
+void DetailScene::AddOuterSegments(const Ray& r, double end, const Add& add) const {
+  double t_in = 0.0, t_out = 0.0;
+  CalcPrismSpan(r, &t_in, &t_out);
+  if (t_in > t_out || t_in >= r.max_range_m) {  // never inside the prism
+    add(r, 0.0);
+    return;
+  }
+  if (t_in > 0.0) {  // before it enters
+    Ray pre = r;
+    pre.max_range_m = t_in;
+    add(pre, 0.0);
+  }
+  if (t_out < end) {  // after it leaves, up to `end`
+    Ray post = r;
+    post.origin_M = r.origin_M + t_out * r.dir_M;
+    post.max_range_m = end - t_out;
+    add(post, t_out);
+  }
+}
+
 void DetailScene::CastRayBatch(std::span<const Ray> rays, std::span<RayHit> hits,
                                NormalDetail detail) const {
   TRNSIM_DEMAND(hits.size() == rays.size());
@@ -163,31 +184,14 @@ void DetailScene::CastRayBatch(std::span<const Ray> rays, std::span<RayHit> hits
   std::vector<double> offset;
   seg.reserve(rays.size() / 4 + 16);
   for (size_t i = 0; i < rays.size(); ++i) {
-    const Ray& r = rays[i];
-    double t_in = 0.0, t_out = 0.0;
-    CalcPrismSpan(r, &t_in, &t_out);
-    if (t_in > t_out || t_in >= r.max_range_m) {  // never inside the prism
+    // After the prism, only up to the rings' hit.
+    const double end =
+        hits[i].hit ? std::min(rays[i].max_range_m, hits[i].range_m) : rays[i].max_range_m;
+    AddOuterSegments(rays[i], end, [&](const Ray& r, double t0) {
       seg.push_back(r);
       owner.push_back(i);
-      offset.push_back(0.0);
-      continue;
-    }
-    if (t_in > 0.0) {
-      Ray pre = r;
-      pre.max_range_m = t_in;
-      seg.push_back(pre);
-      owner.push_back(i);
-      offset.push_back(0.0);
-    }
-    const double end = hits[i].hit ? std::min(r.max_range_m, hits[i].range_m) : r.max_range_m;
-    if (t_out < end) {
-      Ray post = r;
-      post.origin_M = r.origin_M + t_out * r.dir_M;
-      post.max_range_m = end - t_out;
-      seg.push_back(post);
-      owner.push_back(i);
-      offset.push_back(t_out);
-    }
+      offset.push_back(t0);
+    });
   }
   if (seg.empty()) return;
   std::vector<RayHit> seg_hits(seg.size());
@@ -214,27 +218,10 @@ void DetailScene::CalcOccludedBatch(std::span<const Ray> rays, std::span<uint8_t
   std::vector<size_t> owner;
   for (size_t i = 0; i < rays.size(); ++i) {
     if (occluded[i]) continue;
-    const Ray& r = rays[i];
-    double t_in = 0.0, t_out = 0.0;
-    CalcPrismSpan(r, &t_in, &t_out);
-    if (t_in > t_out || t_in >= r.max_range_m) {
+    AddOuterSegments(rays[i], rays[i].max_range_m, [&](const Ray& r, double /*t0*/) {
       seg.push_back(r);
       owner.push_back(i);
-      continue;
-    }
-    if (t_in > 0.0) {
-      Ray pre = r;
-      pre.max_range_m = t_in;
-      seg.push_back(pre);
-      owner.push_back(i);
-    }
-    if (t_out < r.max_range_m) {
-      Ray post = r;
-      post.origin_M = r.origin_M + t_out * r.dir_M;
-      post.max_range_m = r.max_range_m - t_out;
-      seg.push_back(post);
-      owner.push_back(i);
-    }
+    });
   }
   if (seg.empty()) return;
   std::vector<uint8_t> seg_occ(seg.size(), 0);

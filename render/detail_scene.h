@@ -113,6 +113,11 @@ class DetailScene final : public RayCaster {
  private:
   // [t_in, t_out] of the ray in the prism (t_in > t_out: it never enters).
   void CalcPrismSpan(const Ray& ray, double* t_in, double* t_out) const;
+  // Calls add(segment, offset along the ray) for each part of `r` outside the
+  // prism: the whole ray, or the part before it enters and the part after it
+  // leaves, the latter up to range `end`.
+  template <typename Add>
+  void AddOuterSegments(const Ray& r, double end, const Add& add) const;
 
   const TerrainSource& terrain_;
   const RayCaster& outer_;

@@ -58,12 +58,7 @@ class CameraModel final : public ScheduledModel {
     if (choice_->backend == CameraBackend::kRayCast && caster != nullptr) {
       // Over a world: rings of posts at half this frame's GSD under its
       // footprint (sim/frame_terrain.h).
-      const double w = config_.width, hp = config_.height;
-      const double fov_x = config_.fx > 0 ? 2.0 * std::atan(0.5 * w / config_.fx) : config_.fov_rad;
-      const double fov_y = config_.fy > 0 ? 2.0 * std::atan(0.5 * hp / config_.fy)
-                                          : 2.0 * std::atan(std::tan(0.5 * fov_x) * hp / w);
-      caster = &frame_terrain_.Prepare(ctx, X_MC.linear(), X_MC.translation(), fov_x, fov_y,
-                                       config_.width, config_.height);
+      caster = &frame_terrain_.PrepareCamera(ctx, X_MC, config_);
     }
     EnsureCamera(*ctx.terrain, caster, g, std::max(h, 1.0), ctx.frame_scene != nullptr);
     if (ctx.frame_scene != nullptr && choice_->backend == CameraBackend::kRayCast) {

@@ -24,6 +24,13 @@ const RayCaster& FrameTerrain::Prepare(const ModelContext& ctx, const Eigen::Mat
   return *scene_;
 }
 
+const RayCaster& FrameTerrain::PrepareCamera(const ModelContext& ctx, const Pose& X_MC,
+                                             const CameraConfig& camera) {
+  const CameraIntrinsics k = CalcIntrinsics(camera);
+  return Prepare(ctx, X_MC.linear(), X_MC.translation(), 2.0 * std::atan(0.5 * k.width / k.fx),
+                 2.0 * std::atan(0.5 * k.height / k.fy), k.width, k.height);
+}
+
 bool FrameTerrain::UpdateAlbedo(const TerrainSource& terrain, const LandingFrame& L,
                                 double normal_albedo, AlbedoMap* map) {
   if (!scene_ || scene_->stats().builds == 0) return !map->empty();

@@ -14,6 +14,7 @@
 #include "render/detail_scene.h"
 #include "render/photometry.h"
 #include "render/ray_caster.h"
+#include "sensors/camera.h"
 #include "sim/scheduler.h"
 
 namespace trnsim {
@@ -28,6 +29,11 @@ class FrameTerrain {
   const RayCaster& Prepare(const ModelContext& ctx, const Eigen::Matrix3d& R_MS,
                            const Eigen::Vector3d& p_MS_M, double fov_x_rad, double fov_y_rad,
                            int width_px, int height_px);
+
+  /// Prepare() for a frame of `camera` at X_MC (its fields of view from its
+  /// intrinsics, sensors/camera.h CalcIntrinsics).
+  const RayCaster& PrepareCamera(const ModelContext& ctx, const Pose& X_MC,
+                                 const CameraConfig& camera);
 
   /// The detail scene (null without a world or before the first Prepare()).
   const DetailScene* scene() const { return scene_.get(); }

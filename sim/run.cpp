@@ -19,7 +19,6 @@
 #include "env/dem.h"
 #include "env/gravity.h"
 #include "env/onboard_map.h"
-#include "env/world_detail.h"
 #include "nav/nav_filter.h"
 #include "nav/smoother.h"
 #include "render/embree_scene.h"
@@ -350,10 +349,7 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
   // posts at half their GSD under each frame, inside it (sim/frame_terrain.h),
   // and the beams (altimeters, velocimeters) march the full surface, its
   // levels of detail following the height above it.
-  bool world_detail = false;
-  for (int i = 0; i < terrain->num_layers(); ++i) {
-    world_detail |= dynamic_cast<const WorldDetailTerrain*>(&terrain->layer(i)) != nullptr;
-  }
+  const bool world_detail = terrain->has_levels_of_detail();
   std::vector<LocalLayerSpec> world_local;
   if (world_detail) {
     // Around the site, 2000 posts over up to 30 km (short of a pole): the

@@ -93,12 +93,7 @@ class TrnModel final : public ScheduledModel {
     const Pose X_MC =
         local.X_ML() * MakeViewPoseInL(local.ToL(truth.p_MB_M), rpy[0], rpy[1], rpy[2]);
     // Over a world: rings at half this frame's GSD (sim/frame_terrain.h).
-    const CameraConfig& cc = cfg_.camera;
-    const double fov_x = cc.fx > 0 ? 2.0 * std::atan(0.5 * cc.width / cc.fx) : cc.fov_rad;
-    const double fov_y = cc.fy > 0 ? 2.0 * std::atan(0.5 * cc.height / cc.fy)
-                                   : 2.0 * std::atan(std::tan(0.5 * fov_x) * cc.height / cc.width);
-    const RayCaster& caster = frame_terrain_.Prepare(ctx, X_MC.linear(), X_MC.translation(), fov_x,
-                                                     fov_y, cc.width, cc.height);
+    const RayCaster& caster = frame_terrain_.PrepareCamera(ctx, X_MC, cfg_.camera);
     if (camera_ == nullptr) {
       frame_ = std::make_unique<LandingFrame>(g.lat_rad, g.lon_rad);
       const CameraBackendChoice choice{CameraBackend::kRayCast,
