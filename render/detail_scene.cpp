@@ -3,11 +3,11 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <limits>
 #include <string>
+#include <utility>
 
 #include "core/errors.h"
 #include "core/frames.h"
@@ -46,7 +46,30 @@ DetailScene::DetailScene(const TerrainSource& terrain, const RayCaster& outer,
 DetailScene::~DetailScene() = default;
 
 std::vector<SceneLayer> DetailScene::layers() const {
-  return rings_ ? rings_->layers() : std::vector<SceneLayer>{};
+  std::vector<SceneLayer> out;
+  for (auto it = rings_.rbegin(); it != rings_.rend(); ++it) {
+    for (SceneLayer l : it->scene->layers()) {
+      l.layer_id = static_cast<int>(out.size());
+      out.push_back(std::move(l));
+    }
+  }
+  return out;
+}
+
+DetailScene::Ring DetailScene::BuildRing(int k, double lat_rad, double lon_rad, double half_m,
+                                         double spacing_m) const {
+  Ring r;
+  r.frame = std::make_unique<LandingFrame>(lat_rad, lon_rad);
+  std::vector<SceneLayer> layers;
+  layers.push_back({"detail_ring_" + std::to_string(k),
+                    MakeLocalLayerGrid(*r.frame, LocalLayerSpec{half_m, spacing_m}), 0});
+  EmbreeSceneConfig sc = config_.scene;
+  sc.quiet = true;
+  r.scene = std::make_unique<EmbreeScene>(terrain_, std::move(layers), sc);
+  r.half_m = half_m;
+  r.spacing_m = spacing_m;
+  r.inner_half_m = CalcInscribedHalfWidth(lat_rad, half_m, spacing_m);
+  return r;
 }
 
 bool DetailScene::Prepare(const DetailView& view) {
@@ -55,14 +78,17 @@ bool DetailScene::Prepare(const DetailView& view) {
     return false;
   }
   const Ellipsoid& ell = Ellipsoid::Moon();
-  if (rings_) {
-    const Eigen::Vector3d p = frame_->ToL(ell.CalcCartesian({view.lat_rad, view.lon_rad, 0.0}));
-    const double ring0_inner =
-        CalcInscribedHalfWidth(frame_->lat_rad(), stats_.half_width_m, stats_.spacing_m);
-    const bool inside =
-        std::max(std::abs(p.x()), std::abs(p.y())) + view.half_width_m <= ring0_inner;
-    const bool fine_enough = stats_.spacing_m <= view.spacing_m * (1.0 + 1e-9);
-    const bool not_too_fine = stats_.spacing_m >= 0.5 * view.spacing_m;
+  const Eigen::Vector3d q_M = ell.CalcCartesian({view.lat_rad, view.lon_rad, 0.0});
+  // Offset [m] of the view's centre from ring k's centre (the larger of |E|, |N|).
+  auto offset = [&](const Ring& r) {
+    const Eigen::Vector3d p = r.frame->ToL(q_M);
+    return std::max(std::abs(p.x()), std::abs(p.y()));
+  };
+  if (!rings_.empty()) {
+    const Ring& r0 = rings_.front();
+    const bool inside = offset(r0) + view.half_width_m <= r0.inner_half_m;
+    const bool fine_enough = r0.spacing_m <= view.spacing_m * (1.0 + 1e-9);
+    const bool not_too_fine = r0.spacing_m >= 0.5 * view.spacing_m;
     if (inside && fine_enough && not_too_fine) {
       ++stats_.reuses;
       return false;
@@ -87,60 +113,80 @@ bool DetailScene::Prepare(const DetailView& view) {
                     spacing0);
     }
   }
-  // Rings stop short of the pole (a lat/lon box cannot hold it); the outer
-  // caster covers what they leave.
+  // The rings this view asks for. They stop short of the pole (a lat/lon box
+  // cannot hold it); the outer caster covers what they leave.
   const double max_half =
       std::max(0.0, (0.5 * kPi - std::abs(view.lat_rad)) * ell.a() - 4.0 * spacing0) / 1.05;
-  auto frame = std::make_unique<LandingFrame>(view.lat_rad, view.lon_rad);
-  std::vector<SceneLayer> layers;
-  double half = std::min(half0, max_half), spacing = spacing0;
-  double last_half = 0.0, last_spacing = spacing0;
+  std::vector<std::pair<double, double>> asked;  // (half width, spacing) per ring
+  double half = std::min(half0, max_half), spacing = spacing0, last_half = 0.0;
   for (int k = 0; k < config_.rings && half > std::max(last_half, 2.0 * spacing); ++k) {
-    layers.push_back({"detail_ring_" + std::to_string(k),
-                      MakeLocalLayerGrid(*frame, LocalLayerSpec{half, spacing}), 0});
+    asked.emplace_back(half, spacing);
     last_half = half;
-    last_spacing = spacing;
     half = std::min(half * config_.width_ratio, max_half);
     spacing *= config_.ring_ratio;
   }
-  if (layers.empty()) return false;            // at the pole itself: the outer caster alone
-  std::reverse(layers.begin(), layers.end());  // coarse first
-  for (size_t i = 0; i < layers.size(); ++i) layers[i].layer_id = static_cast<int>(i);
-  EmbreeSceneConfig sc = config_.scene;
-  sc.quiet = true;
-  rings_ = std::make_unique<EmbreeScene>(terrain_, std::move(layers), sc);
-  frame_ = std::move(frame);
-  inner_half_m_ = CalcInscribedHalfWidth(view.lat_rad, last_half, last_spacing);
+  if (asked.empty()) {  // at the pole itself: the outer caster alone
+    rings_.clear();
+    return false;
+  }
+  std::vector<Ring> rings;
+  int64_t posts_built = 0;
+  std::string kept;
+  for (size_t k = 0; k < asked.size(); ++k) {
+    const auto [h, s] = asked[k];
+    if (k > 0 && k < rings_.size()) {
+      // An outer ring serves while it covers the new inner ring and half the
+      // width asked of it, at a spacing within 2x of the one asked.
+      Ring& old = rings_[k];
+      const double cover = std::max(0.5 * h, asked[k - 1].first);
+      if (offset(old) + cover <= old.inner_half_m && old.spacing_m <= 2.0 * s * (1.0 + 1e-9) &&
+          old.spacing_m >= 0.5 * s) {
+        rings.push_back(std::move(old));
+        ++stats_.outer_reuses;
+        kept += " " + std::to_string(k);
+        continue;
+      }
+    }
+    rings.push_back(BuildRing(static_cast<int>(k), view.lat_rad, view.lon_rad, h, s));
+    posts_built += rings.back().scene->stats().posts;
+    if (k > 0) ++stats_.outer_builds;
+  }
+  rings_ = std::move(rings);
   stats_.spacing_m = spacing0;
-  stats_.half_width_m = std::min(half0, max_half);
+  stats_.half_width_m = rings_.front().half_m;
   ring0_ = {view.lat_rad, view.lon_rad, stats_.half_width_m, spacing0};
-  stats_.posts = rings_->stats().posts;
+  stats_.posts = 0;
+  for (const Ring& r : rings_) stats_.posts += r.scene->stats().posts;
+  stats_.posts_built += posts_built;
   stats_.last_build_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   stats_.build_time_s += stats_.last_build_time_s;
   ++stats_.builds;
   spdlog::debug(
-      "detail scene {}: ({:.5f}, {:.5f}) deg, {:.0f} m at {:.3f} m posts, {} posts, "
+      "detail scene {}: ({:.5f}, {:.5f}) deg, {:.0f} m at {:.3f} m posts, {} posts built{}, "
       "{:.3f} s",
       stats_.builds, view.lat_rad * kRadToDeg, view.lon_rad * kRadToDeg, 2.0 * stats_.half_width_m,
-      spacing0, stats_.posts, stats_.last_build_time_s);
+      spacing0, posts_built, kept.empty() ? "" : ", rings" + kept + " kept",
+      stats_.last_build_time_s);
   return true;
 }
 
-void DetailScene::CalcPrismSpan(const Ray& ray, double* t_in, double* t_out) const {
-  const Eigen::Vector3d o = frame_->ToL(ray.origin_M);
-  const Eigen::Vector3d d = frame_->R_ML().transpose() * ray.dir_M;
+void DetailScene::CalcPrismSpan(const Ring& ring, const Ray& ray, double* t_in,
+                                double* t_out) const {
+  const Eigen::Vector3d o = ring.frame->ToL(ray.origin_M);
+  const Eigen::Vector3d d = ring.frame->R_ML().transpose() * ray.dir_M;
+  const double w = ring.inner_half_m;
   double lo = 0.0, hi = kInf;
   for (int a = 0; a < 2; ++a) {
     if (std::abs(d[a]) < 1e-15) {
-      if (std::abs(o[a]) > inner_half_m_) {
+      if (std::abs(o[a]) > w) {
         *t_in = 1.0;
         *t_out = 0.0;
         return;
       }
       continue;
     }
-    double t1 = (-inner_half_m_ - o[a]) / d[a], t2 = (inner_half_m_ - o[a]) / d[a];
+    double t1 = (-w - o[a]) / d[a], t2 = (w - o[a]) / d[a];
     if (t1 > t2) std::swap(t1, t2);
     lo = std::max(lo, t1);
     hi = std::min(hi, t2);
@@ -150,9 +196,10 @@ void DetailScene::CalcPrismSpan(const Ray& ray, double* t_in, double* t_out) con
 }
 
 template <typename Add>
-void DetailScene::AddOuterSegments(const Ray& r, double end, const Add& add) const {
+void DetailScene::AddOuterSegments(const Ring& ring, const Ray& r, double end,
+                                   const Add& add) const {
   double t_in = 0.0, t_out = 0.0;
-  CalcPrismSpan(r, &t_in, &t_out);
+  CalcPrismSpan(ring, r, &t_in, &t_out);
   if (t_in > t_out || t_in >= r.max_range_m) {  // never inside the prism
     add(r, 0.0);
     return;
@@ -170,24 +217,24 @@ void DetailScene::AddOuterSegments(const Ray& r, double end, const Add& add) con
   }
 }
 
-void DetailScene::CastRayBatch(std::span<const Ray> rays, std::span<RayHit> hits,
-                               NormalDetail detail) const {
-  TRNSIM_DEMAND(hits.size() == rays.size());
-  if (!rings_) {
+void DetailScene::CastFrom(size_t k, std::span<const Ray> rays, std::span<RayHit> hits,
+                           NormalDetail detail) const {
+  if (k == rings_.size()) {
     outer_.CastRayBatch(rays, hits, detail);
     return;
   }
-  rings_->CastRayBatch(rays, hits, detail);
-  // The parts of each ray outside the prism, on the outer caster.
+  const Ring& ring = rings_[k];
+  ring.scene->CastRayBatch(rays, hits, detail);
+  // The parts of each ray outside this ring's prism, on the rings outside it.
   std::vector<Ray> seg;
   std::vector<size_t> owner;
   std::vector<double> offset;
   seg.reserve(rays.size() / 4 + 16);
   for (size_t i = 0; i < rays.size(); ++i) {
-    // After the prism, only up to the rings' hit.
+    // After the prism, only up to this ring's hit.
     const double end =
         hits[i].hit ? std::min(rays[i].max_range_m, hits[i].range_m) : rays[i].max_range_m;
-    AddOuterSegments(rays[i], end, [&](const Ray& r, double t0) {
+    AddOuterSegments(ring, rays[i], end, [&](const Ray& r, double t0) {
       seg.push_back(r);
       owner.push_back(i);
       offset.push_back(t0);
@@ -195,7 +242,7 @@ void DetailScene::CastRayBatch(std::span<const Ray> rays, std::span<RayHit> hits
   }
   if (seg.empty()) return;
   std::vector<RayHit> seg_hits(seg.size());
-  outer_.CastRayBatch(seg, seg_hits, detail);
+  CastFrom(k + 1, seg, seg_hits, detail);
   for (size_t j = 0; j < seg.size(); ++j) {
     if (!seg_hits[j].hit) continue;
     RayHit& h = hits[owner[j]];
@@ -207,28 +254,40 @@ void DetailScene::CastRayBatch(std::span<const Ray> rays, std::span<RayHit> hits
   }
 }
 
-void DetailScene::CalcOccludedBatch(std::span<const Ray> rays, std::span<uint8_t> occluded) const {
-  TRNSIM_DEMAND(occluded.size() == rays.size());
-  if (!rings_) {
+void DetailScene::OccludedFrom(size_t k, std::span<const Ray> rays,
+                               std::span<uint8_t> occluded) const {
+  if (k == rings_.size()) {
     outer_.CalcOccludedBatch(rays, occluded);
     return;
   }
-  rings_->CalcOccludedBatch(rays, occluded);
+  const Ring& ring = rings_[k];
+  ring.scene->CalcOccludedBatch(rays, occluded);
   std::vector<Ray> seg;
   std::vector<size_t> owner;
   for (size_t i = 0; i < rays.size(); ++i) {
     if (occluded[i]) continue;
-    AddOuterSegments(rays[i], rays[i].max_range_m, [&](const Ray& r, double /*t0*/) {
+    AddOuterSegments(ring, rays[i], rays[i].max_range_m, [&](const Ray& r, double /*t0*/) {
       seg.push_back(r);
       owner.push_back(i);
     });
   }
   if (seg.empty()) return;
   std::vector<uint8_t> seg_occ(seg.size(), 0);
-  outer_.CalcOccludedBatch(seg, seg_occ);
+  OccludedFrom(k + 1, seg, seg_occ);
   for (size_t j = 0; j < seg.size(); ++j) {
     if (seg_occ[j]) occluded[owner[j]] = 1;
   }
+}
+
+void DetailScene::CastRayBatch(std::span<const Ray> rays, std::span<RayHit> hits,
+                               NormalDetail detail) const {
+  TRNSIM_DEMAND(hits.size() == rays.size());
+  CastFrom(0, rays, hits, detail);
+}
+
+void DetailScene::CalcOccludedBatch(std::span<const Ray> rays, std::span<uint8_t> occluded) const {
+  TRNSIM_DEMAND(occluded.size() == rays.size());
+  OccludedFrom(0, rays, occluded);
 }
 
 RayHit DetailScene::CastRay(const Ray& ray) const {

@@ -1,6 +1,6 @@
 #pragma once
-// Terrain detail where a sensor looks: a ray caster made of a small Embree
-// scene of local layers ("rings") under one frame's footprint, at the post
+// Terrain detail where a sensor looks: a ray caster made of small Embree
+// scenes of local layers ("rings") under one frame's footprint, at the post
 // spacing that frame needs, inside an outer caster that covers everything
 // else (the run's Embree scene of the whole terrain stack).
 //
@@ -9,22 +9,30 @@
 // take tens of GB. The run's scene holds the stack at coarse posts; each
 // imaging sensor owns a DetailScene that it prepares before each frame with
 // the footprint it will see and the spacing it needs (<= half its ground
-// sample distance). Prepare() keeps the rings when they still serve the view
-// (the footprint inside the fine ring, the spacing fine enough and not more
-// than twice too fine), and otherwise rebuilds them over the footprint: ring
-// 0 at the spacing asked, each outer ring ring_ratio times coarser and
-// width_ratio times wider,
-// sampled through TerrainSource::CalcHeightAt (so each ring holds the detail
-// its posts can carry, from the world's tile cache).
+// sample distance). Ring 0 covers the footprint at the spacing asked; each
+// outer ring is ring_ratio times coarser and width_ratio times wider, and
+// serves the frame's edges and the shadows cast from kilometres away. Each
+// ring is its own scene, sampled through TerrainSource::CalcHeightAt (so it
+// holds the detail its posts can carry, from the world's tile cache).
 //
-// Composition. The rings' coverage is a vertical prism over a square in the
-// landing frame L at the view's centre (the square inscribed in the outermost
-// ring's lat/lon box). A ray is cast on the rings over its whole length and on
-// the outer caster over the parts outside the prism only (before it enters,
-// after it leaves); the nearest hit wins, and a shadow ray is occluded when
-// any part is. The coarse surface under the prism, which may lie above the
-// fine one, is never seen. Where the two surfaces meet at the prism's side
-// they differ by the detail the coarse posts leave out.
+// Reuse. Prepare() keeps ring 0 while the footprint stays inside it and its
+// spacing is fine enough and not more than twice too fine; otherwise it
+// rebuilds ring 0 over the footprint. An outer ring is kept across ring 0's
+// rebuilds while it still covers the new inner ring and half the width asked
+// of it about the footprint, with a spacing within a factor of two of the one
+// asked (either way): during a descent the footprint moves and shrinks every
+// frame, and the outer rings, whose posts are two thirds of the work, are
+// rebuilt every few frames instead.
+//
+// Composition. Each ring's coverage is a vertical prism over a square in its
+// own landing frame L (the square inscribed in its lat/lon box). A ray is cast
+// on ring 0 over its whole length, and the parts of it outside ring 0's prism
+// (before it enters, after it leaves) on ring 1 in the same way, and so on;
+// the parts outside the outermost ring's prism go to the outer caster. The
+// nearest hit wins, and a shadow ray is occluded when any part is. A coarse
+// surface under a finer ring's prism, which may lie above the fine one, is
+// never seen. Where two surfaces meet at a prism's side they differ by the
+// detail the coarse posts leave out.
 //
 // Rotation convention: core/frames.h (R_AB maps B-coordinates to A).
 
@@ -71,11 +79,14 @@ struct DetailView {
 };
 
 struct DetailSceneStats {
-  int builds = 0;                  ///< ring scenes built
+  int builds = 0;                  ///< Prepare() calls that rebuilt ring 0
   int reuses = 0;                  ///< Prepare() calls served by the current rings
+  int outer_builds = 0;            ///< outer rings built (all rings > 0 together)
+  int outer_reuses = 0;            ///< outer rings kept across a rebuild of ring 0
   double build_time_s = 0.0;       ///< all builds together (sampling + BVH)
   double last_build_time_s = 0.0;  ///< the latest build
-  int64_t posts = 0;               ///< posts of the current rings
+  int64_t posts = 0;               ///< posts of the current rings, all together
+  int64_t posts_built = 0;         ///< posts sampled by all builds together
   double spacing_m = 0.0;          ///< ring 0's spacing now
   double half_width_m = 0.0;       ///< ring 0's half width now
   int coarsened = 0;               ///< builds whose spacing was coarsened to fit max_posts
@@ -106,25 +117,37 @@ class DetailScene final : public RayCaster {
   const DetailView& ring0() const { return ring0_; }
   /// The rings' layers now (coarse first); empty before the first Prepare().
   std::vector<SceneLayer> layers() const;
-  /// Half width [m] of the square prism, in L about the view's centre, inside
-  /// which the rings replace the outer caster (0 before the first Prepare()).
-  double inner_half_width_m() const { return inner_half_m_; }
+  /// Half width [m] of the outermost ring's square prism, in L about that
+  /// ring's centre, inside which the rings replace the outer caster (0
+  /// before the first Prepare()).
+  double inner_half_width_m() const { return rings_.empty() ? 0.0 : rings_.back().inner_half_m; }
 
  private:
-  // [t_in, t_out] of the ray in the prism (t_in > t_out: it never enters).
-  void CalcPrismSpan(const Ray& ray, double* t_in, double* t_out) const;
-  // Calls add(segment, offset along the ray) for each part of `r` outside the
-  // prism: the whole ray, or the part before it enters and the part after it
-  // leaves, the latter up to range `end`.
+  // One ring: its scene, its frame and its prism.
+  struct Ring {
+    std::unique_ptr<EmbreeScene> scene;
+    std::unique_ptr<LandingFrame> frame;  // L at the ring's centre
+    double half_m = 0.0;                  // half width of its lat/lon box's square
+    double spacing_m = 0.0;
+    double inner_half_m = 0.0;  // its prism's half width in L
+  };
+  // [t_in, t_out] of the ray in ring k's prism (t_in > t_out: it never enters).
+  void CalcPrismSpan(const Ring& ring, const Ray& ray, double* t_in, double* t_out) const;
+  // Calls add(segment, offset along the ray) for each part of `r` outside
+  // ring k's prism: the whole ray, or the part before it enters and the part
+  // after it leaves, the latter up to range `end`.
   template <typename Add>
-  void AddOuterSegments(const Ray& r, double end, const Add& add) const;
+  void AddOuterSegments(const Ring& ring, const Ray& r, double end, const Add& add) const;
+  // The composite from ring k outwards (k == rings_.size(): the outer caster).
+  void CastFrom(size_t k, std::span<const Ray> rays, std::span<RayHit> hits,
+                NormalDetail detail) const;
+  void OccludedFrom(size_t k, std::span<const Ray> rays, std::span<uint8_t> occluded) const;
+  Ring BuildRing(int k, double lat_rad, double lon_rad, double half_m, double spacing_m) const;
 
   const TerrainSource& terrain_;
   const RayCaster& outer_;
   DetailSceneConfig config_;
-  std::unique_ptr<EmbreeScene> rings_;
-  std::unique_ptr<LandingFrame> frame_;  // L at the rings' centre
-  double inner_half_m_ = 0.0;
+  std::vector<Ring> rings_;  // ring 0 (finest) first
   DetailSceneStats stats_;
   DetailView ring0_;
   bool warned_coarsened_ = false;

@@ -10,6 +10,7 @@ trnsim_add_test(render_cli SOURCES render_cli_test.cpp LIBS trnsim::render trnsi
 # --- lidar ---
 trnsim_add_test(lidar_cli SOURCES lidar_cli_test.cpp LIBS trnsim::sensors trnsim::env nlohmann_json::nlohmann_json
   LABELS e2e)
+target_compile_definitions(test_lidar_cli PRIVATE TRNSIM_CLI_PATH="$<TARGET_FILE:trnsim>")
 # --- render on the README's example site and along a scenario (slow) ---
 trnsim_add_test(render_site_cli SOURCES render_site_cli_test.cpp LIBS trnsim::core
   nlohmann_json::nlohmann_json LABELS e2e)

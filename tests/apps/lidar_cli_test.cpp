@@ -91,25 +91,28 @@ TEST(LidarCli, BadInputIsOneLineAndExitTwo) {
   EXPECT_FALSE(std::filesystem::exists(dir / "f" / "frame.json"));
 }
 
+// The README's command as printed (its block is check-only: this runs it).
 TEST(LidarCli, FramesAlongTheNominalScenario) {
   const auto dir = testing::MakeTempDir("lidar_cli_scenario");
   const testing::CliResult r = testing::RunCli(
-      "lidar --scenario " +
-      (testing::SourceDir() / "data/scenarios/nominal_lsam_sensors.yaml").string() +
-      " --times 4790,4810 --sensor " +
-      (testing::SourceDir() / "data/sensors/flash_lidar.yaml").string() + " --out " + dir.string());
+      "--help >/dev/null; cd '" + testing::SourceDir().string() +
+      "' && '" TRNSIM_CLI_PATH
+      "' lidar --scenario data/scenarios/nominal_lsam_sensors.yaml --times 4790,4800,4810 --out '" +
+      (dir / "frames").string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  for (int k = 0; k < 2; ++k) {
-    const auto frame = dir / ("frame_000" + std::to_string(k));
+  const auto frames = dir / "frames";
+  for (int k = 0; k < 3; ++k) {
+    const auto frame = frames / ("frame_000" + std::to_string(k));
     ASSERT_TRUE(std::filesystem::exists(frame / "frame.json")) << frame;
     const nlohmann::json j = nlohmann::json::parse(ReadTextFile(frame / "frame.json"));
-    EXPECT_NEAR(j["t_s"].get<double>(), k == 0 ? 4790.0 : 4810.0, 0.1);
+    EXPECT_NEAR(j["t_s"].get<double>(), 4790.0 + 10.0 * k, 0.1);
     EXPECT_GT(j["valid_pixels"].get<int>(), 16000);  // approach, a few hundred metres up
   }
+  EXPECT_FALSE(std::filesystem::exists(frames / "frame_0003"));
   // The run's own flash-LIDAR frames (the scenario enables them in approach).
-  EXPECT_TRUE(std::filesystem::exists(dir / "run" / "sensors" / "hazard_lidar.csv"));
-  EXPECT_TRUE(std::filesystem::exists(dir / "run" / "sensors" / "ndl.csv"));
-  EXPECT_TRUE(std::filesystem::exists(dir / "run" / "lidar" / "hazard_lidar" / "frame_0000" /
+  EXPECT_TRUE(std::filesystem::exists(frames / "run" / "sensors" / "hazard_lidar.csv"));
+  EXPECT_TRUE(std::filesystem::exists(frames / "run" / "sensors" / "ndl.csv"));
+  EXPECT_TRUE(std::filesystem::exists(frames / "run" / "lidar" / "hazard_lidar" / "frame_0000" /
                                       "cloud_M.pcd"));
 }
 

@@ -205,6 +205,66 @@ TEST(DetailScene, PrepareKeepsTheRingsWhileTheyServeTheViewAndRebuildsOtherwise)
   EXPECT_GT(capped.stats().spacing_m, 10.0);
 }
 
+TEST(DetailScene, OuterRingsAreKeptWhileTheyCoverTheMovingFootprint) {
+  World w = MakeScenes(5.0, 30.0);
+  DetailScene scene(*w.terrain, *w.outer);
+  auto view_at = [&](double east, double half, double spacing) {
+    const Geodetic g = w.L->GeodeticOfL(Eigen::Vector3d(east, 0.0, 0.0));
+    return DetailView{g.lat_rad, g.lon_rad, half, spacing};
+  };
+  // Ring 0 115 m, ring 1 920 m and ring 2 7.4 km half wide.
+  ASSERT_TRUE(scene.Prepare(view_at(0.0, 100.0, 1.0)));
+  EXPECT_EQ(scene.stats().outer_builds, 2);
+  const int64_t posts_first = scene.stats().posts_built;
+  // 60 m on and a little finer: ring 0 is rebuilt, both outer rings serve.
+  ASSERT_TRUE(scene.Prepare(view_at(60.0, 95.0, 0.9)));
+  EXPECT_EQ(scene.stats().outer_builds, 2);
+  EXPECT_EQ(scene.stats().outer_reuses, 2);
+  EXPECT_LT(scene.stats().posts_built - posts_first, posts_first / 2);  // ring 0 only
+  // 700 m on: ring 1 no longer covers half its width about the footprint.
+  ASSERT_TRUE(scene.Prepare(view_at(700.0, 95.0, 0.9)));
+  EXPECT_EQ(scene.stats().outer_builds, 3);
+  EXPECT_EQ(scene.stats().outer_reuses, 3);
+  // Posts more than 2x finer: every ring is rebuilt.
+  ASSERT_TRUE(scene.Prepare(view_at(700.0, 95.0, 0.4)));
+  EXPECT_EQ(scene.stats().outer_builds, 5);
+  EXPECT_EQ(scene.stats().builds, 4);
+  // A scene kept across moves sees what a fresh one sees: the same ring 0
+  // under the footprint, and the same shadows to within the outer rings'
+  // coarser posts.
+  ASSERT_TRUE(scene.Prepare(view_at(760.0, 95.0, 0.4)));
+  DetailScene fresh(*w.terrain, *w.outer);
+  ASSERT_TRUE(fresh.Prepare(view_at(760.0, 95.0, 0.4)));
+  ASSERT_EQ(scene.stats().outer_reuses, 5);
+  const Eigen::Vector3d to_sun_M =
+      w.L->R_ML() * Eigen::Vector3d(std::cos(5 * kDeg), 0.0, std::sin(5 * kDeg));
+  std::vector<Ray> shadow;
+  for (int i = -15; i <= 15; ++i) {
+    for (int j = -15; j <= 15; ++j) {
+      const Eigen::Vector3d t(760.0 + 6.0 * i + 0.3, 6.0 * j + 0.7, 0.0);
+      const Ray down = RayFromL(*w.L, t + Eigen::Vector3d(1.0, 2.0, 300.0), t);
+      const RayHit a = scene.CastRay(down), b = fresh.CastRay(down);
+      ASSERT_TRUE(a.hit && b.hit);
+      ASSERT_NEAR(a.range_m, b.range_m, 1e-3) << i << " " << j;
+      Ray s;
+      s.dir_M = to_sun_M;
+      s.origin_M = b.p_MQ_M + 1e-3 * b.normal_M;
+      s.max_range_m = 20000.0;
+      shadow.push_back(s);
+    }
+  }
+  std::vector<uint8_t> kept(shadow.size()), rebuilt(shadow.size());
+  scene.CalcOccludedBatch(shadow, kept);
+  fresh.CalcOccludedBatch(shadow, rebuilt);
+  int agree = 0, shadowed = 0;
+  for (size_t k = 0; k < shadow.size(); ++k) {
+    agree += kept[k] == rebuilt[k];
+    shadowed += rebuilt[k];
+  }
+  EXPECT_GT(shadowed, 50);  // a sun 5 deg up over rough ground
+  EXPECT_GE(agree, static_cast<int>(0.98 * shadow.size()));
+}
+
 TEST(DetailScene, AViewNearThePoleGetsRingsThatStopShortOfIt) {
   World w = MakeScenes(-89.5, 45.0);
   DetailScene scene(*w.terrain, *w.outer);
