@@ -509,7 +509,12 @@ struct Smoother::Impl {
   // The covariance of keyframe `index` and the calibration (state layout):
   // the inverse of the window's information J' J at the estimate, in the
   // window's own order (deterministic, unlike an ordering by address), after
-  // Jacobi scaling (its diagonal spans many decades).
+  // Jacobi scaling (its diagonal spans many decades). Every factor joins one
+  // keyframe or two neighbours, and the calibration: the information is block
+  // tridiagonal in the keyframes with the calibration's column beside, so the
+  // other keyframes are eliminated block by block towards `index` (Schur
+  // complements of 9 x 9 pivots; a dense Cholesky of the whole window took a
+  // third of a solve's time) and the remaining 17 x 17 block is inverted.
   bool MarginalCovariance(size_t index, nm::StateMatrix* out) {
     ceres::Problem::EvaluateOptions eo;
     for (auto& k : window) eo.parameter_blocks.push_back(k->delta);
@@ -518,30 +523,79 @@ struct Smoother::Impl {
     eo.num_threads = 1;
     ceres::CRSMatrix crs;
     if (!problem->Evaluate(eo, nullptr, nullptr, nullptr, &crs)) return false;
-    const int n = crs.num_cols;
-    // J' J (dense: a few hundred columns), Jacobi-scaled, then Cholesky.
-    // Eigen's sparse types are not used here: libceres instantiates the same
-    // templates, and two copies of them in one process do not mix.
-    Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
+    const int nk = static_cast<int>(window.size());
+    if (crs.num_cols != nk * kK + kC || static_cast<int>(index) >= nk) return false;
+    using Mat98 = Eigen::Matrix<double, kK, kC>;
+    using Mat8 = Eigen::Matrix<double, kC, kC>;
+    // D[i] = H(i, i), O[i] = H(i, i + 1), C[i] = H(i, cal), Hcc = H(cal, cal).
+    std::vector<Mat9> D(nk, Mat9::Zero()), O(nk, Mat9::Zero());
+    std::vector<Mat98> C(nk, Mat98::Zero());
+    Mat8 Hcc = Mat8::Zero();
+    const int ic = nk * kK;
     for (int row = 0; row < crs.num_rows; ++row) {
       for (int a = crs.rows[row]; a < crs.rows[row + 1]; ++a) {
         for (int b = crs.rows[row]; b < crs.rows[row + 1]; ++b) {
-          H(crs.cols[a], crs.cols[b]) += crs.values[a] * crs.values[b];
+          const int ca = crs.cols[a], cb = crs.cols[b];
+          if (ca > cb) continue;  // the upper triangle; the rest by symmetry
+          const double v = crs.values[a] * crs.values[b];
+          if (ca >= ic) {
+            Hcc(ca - ic, cb - ic) += v;
+          } else if (cb >= ic) {
+            C[ca / kK](ca % kK, cb - ic) += v;
+          } else if (ca / kK == cb / kK) {
+            D[ca / kK](ca % kK, cb % kK) += v;
+          } else if (cb / kK == ca / kK + 1) {
+            O[ca / kK](ca % kK, cb % kK) += v;
+          } else {
+            return false;  // no factor joins keyframes further apart
+          }
         }
       }
     }
-    const Eigen::VectorXd d = H.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
-    const Eigen::MatrixXd Hs = d.asDiagonal() * H * d.asDiagonal();
-    const Eigen::LLT<Eigen::MatrixXd> llt(Hs);
+    // Mirror the diagonal blocks' upper triangles (ca <= cb above).
+    for (Mat9& d : D) d = Mat9(d.selfadjointView<Eigen::Upper>());
+    Hcc = Mat8(Hcc.selfadjointView<Eigen::Upper>());
+    // Jacobi scaling: H <- S H S with S = diag(H)^-1/2.
+    std::vector<Vec9> sk(nk);
+    for (int i = 0; i < nk; ++i) {
+      sk[i] = D[i].diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
+    }
+    const Vec8 sc = Hcc.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
+    for (int i = 0; i < nk; ++i) {
+      D[i] = sk[i].asDiagonal() * D[i] * sk[i].asDiagonal();
+      C[i] = sk[i].asDiagonal() * C[i] * sc.asDiagonal();
+      if (i + 1 < nk) O[i] = sk[i].asDiagonal() * O[i] * sk[i + 1].asDiagonal();
+    }
+    Hcc = sc.asDiagonal() * Hcc * sc.asDiagonal();
+    // Eliminates keyframe i onto its neighbour j (j = i + 1 forwards with
+    // H(i, j) = O[i], j = i - 1 backwards with H(i, j) = O[j]') and the
+    // calibration.
+    auto eliminate = [&](int i, int j, const Mat9& Hij) {
+      const Eigen::LLT<Mat9> llt(D[i]);
+      if (llt.info() != Eigen::Success) return false;
+      const Mat9 X = llt.solve(Hij);    // D_i^-1 H(i, j)
+      const Mat98 Y = llt.solve(C[i]);  // D_i^-1 H(i, cal)
+      D[j] -= Hij.transpose() * X;
+      C[j] -= X.transpose() * C[i];
+      Hcc -= C[i].transpose() * Y;
+      return true;
+    };
+    const int m = static_cast<int>(index);
+    for (int i = 0; i < m; ++i) {
+      if (!eliminate(i, i + 1, O[i])) return false;
+    }
+    for (int i = nk - 1; i > m; --i) {
+      if (!eliminate(i, i - 1, O[i - 1].transpose())) return false;
+    }
+    nm::StateMatrix M;
+    M << D[m], C[m], C[m].transpose(), Hcc;
+    M = 0.5 * (M + M.transpose());
+    const Eigen::LLT<nm::StateMatrix> llt(M);
     if (llt.info() != Eigen::Success) return false;
-    const int ik = static_cast<int>(index) * kK, ic = n - kC;
-    Eigen::MatrixXd E = Eigen::MatrixXd::Zero(n, nm::kN);
-    for (int i = 0; i < kK; ++i) E(ik + i, i) = d[ik + i];
-    for (int i = 0; i < kC; ++i) E(ic + i, kK + i) = d[ic + i];
-    const Eigen::MatrixXd X = llt.solve(E);
-    nm::StateMatrix S;
-    for (int i = 0; i < kK; ++i) S.row(i) = d[ik + i] * X.row(ik + i);
-    for (int i = 0; i < kC; ++i) S.row(kK + i) = d[ic + i] * X.row(ic + i);
+    const nm::StateMatrix X = llt.solve(nm::StateMatrix::Identity());
+    Eigen::Matrix<double, nm::kN, 1> s;
+    s << sk[m], sc;
+    const nm::StateMatrix S = s.asDiagonal() * X * s.asDiagonal();
     *out = 0.5 * (S + S.transpose());
     return out->allFinite();
   }
