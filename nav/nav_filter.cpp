@@ -123,6 +123,8 @@ NavFilterConfig LoadNavFilterConfig(const ConfigNode& nav) {
   nav.Read("altimeter_terrain_slope", &c.altimeter_terrain_slope);
   nav.Read("gate_probability", &c.gate_probability);
   nav.CheckRange("gate_probability", c.gate_probability, 0.5, 1.0, false, true);
+  nav.Read("trn_reset_after", &c.trn_reset_after);
+  nav.CheckRange("trn_reset_after", c.trn_reset_after, 0, 100);
   return c;
 }
 
@@ -135,7 +137,8 @@ std::string FormatNavFilterConfig(const NavFilterConfig& c) {
       "accel_bias_walk_mps2_rts: {}, altimeter_bias_sigma_m: {}, altimeter_scale_sigma: {}, "
       "velocimeter_bias_sigma_mps: {}, velocimeter_scale_sigma: {}, "
       "velocimeter_bias_walk_mps_rts: {}, map_sigma_m: {}, altimeter_terrain_slope: {}, "
-      "gate_probability: {}, smoother: {{keyframe_rate_hz: {}, window_keyframes: {}, "
+      "gate_probability: {}, trn_reset_after: {}, smoother: {{keyframe_rate_hz: {}, "
+      "window_keyframes: {}, "
       "coast_keyframe_period_s: {}, huber_sigma: {}, max_iterations: {}}}",
       NavEstimatorToString(c.estimator),
       c.baseline ? NavEstimatorToString(*c.baseline) : std::string("none"),
@@ -146,7 +149,7 @@ std::string FormatNavFilterConfig(const NavFilterConfig& c) {
       FormatDouble(c.velocimeter_bias_sigma_mps), FormatDouble(c.velocimeter_scale_sigma),
       FormatDouble(c.velocimeter_bias_walk_mps_rts), FormatDouble(c.map_sigma_m),
       c.altimeter_terrain_slope ? "true" : "false", FormatDouble(c.gate_probability),
-      FormatDouble(c.smoother.keyframe_rate_hz), c.smoother.window_keyframes,
+      c.trn_reset_after, FormatDouble(c.smoother.keyframe_rate_hz), c.smoother.window_keyframes,
       FormatDouble(c.smoother.coast_keyframe_period_s), FormatDouble(c.smoother.huber_sigma),
       c.smoother.max_iterations);
 }

@@ -19,27 +19,36 @@
 //
 // Updates, each gated on its normalised innovation squared (NIS = y' S^-1 y
 // against the chi-square quantile of gate_probability for its dimension):
-//   altimeter    slant range to the onboard map along dir_M from the estimated
-//                position (solved by marching along the beam). The map's local
-//                plane (normal n) is fitted by least squares to the 3 x 3 grid
-//                of map heights at 0 and +-1 sigma of the horizontal estimate
-//                East and North; the RMS of the fit's residuals (the terrain the
-//                plane leaves out: the linearisation error) and map_sigma_m
-//                enter as noise. Jacobian (altimeter_terrain_slope, the
-//                default) through the plane, d r / d p = -n' / (n' d): the
-//                slopes give horizontal information (terrain-relative
-//                altimetry), which can lock onto a wrong terrain feature when
-//                the horizontal uncertainty spans several (on closed_loop_lsam
-//                two of eight seeds lock 200-350 m off where the descent enters
-//                the procedural terrain patch). Without it, along the local
-//                vertical u, -u' / (u' d), with the plane's height change over
-//                the horizontal 1-sigma as further noise: no lock, but the
-//                terrain errors, correlated from sample to sample, move the
+//   altimeter    slant range along dir_M from the estimated position to the
+//                map's plane where the beam meets the onboard map (found by
+//                marching along the beam). The plane (normal n) is the map's
+//                statistical linearisation over the horizontal uncertainty:
+//                fitted by least squares to a 9 x 9 grid of map heights out to
+//                +-2 sigma of the horizontal estimate East and North, each
+//                weighted by the Gaussian of that sigma (nav/nav_models.h); the
+//                weighted RMS of the fit's residuals (the terrain the plane
+//                leaves out: the linearisation error) and map_sigma_m enter as
+//                noise. (A 3 x 3 grid at 0 and +-1 sigma fitted the chance
+//                slope of nine heights hundreds of metres apart.) Jacobian
+//                (altimeter_terrain_slope, the default) through the plane, d r / d p = -n' / (n'
+//                d): the slopes give horizontal information (terrain-relative altimetry), which can
+//                lock onto a wrong terrain feature when the horizontal uncertainty spans several
+//                (on closed_loop_lsam two of eight seeds lock 200-350 m off where the descent
+//                enters the procedural terrain patch). Without it, along the local vertical u, -u'
+//                / (u' d), with the plane's height change over the horizontal 1-sigma as further
+//                noise: no lock, but the terrain errors, correlated from sample to sample, move the
 //                horizontal estimate through its correlation with the vertical,
 //                and guidance chases it (touchdown horizontal speeds near 2 m/s);
 //   velocimeter  the ENU velocity at the estimated position;
 //   trn          the camera position of a TrnFixMeasurement, with its covariance
 //                (the lever arm p_BS_B rotated by the last known attitude).
+// Reset to the fixes (nav/reacquire.h, trn_reset_after): an estimate that is
+// off and overconfident refuses every fix at its gate and never recovers.
+// After trn_reset_after consecutive fixes refused by the gate whose
+// innovations agree with one another (each pair within the gate for the sum
+// of their covariances), the position is moved by the last innovation and
+// its covariance becomes the last fix's (the velocity and the biases kept);
+// updates() records it as type `reset`.
 // Every update, accepted or not, is kept in updates() with the reason of a
 // rejection (nav/updates.csv of a run).
 //
@@ -74,6 +83,7 @@
 //     map_sigma_m: 2.0                     # vertical error of the onboard map
 //     altimeter_terrain_slope: true        # Jacobian through the map's plane (above)
 //     gate_probability: 0.9999             # NIS above this chi-square quantile: rejected
+//     trn_reset_after: 3                   # gated, consistent TRN fixes before a reset (0: never)
 
 #include <Eigen/Core>
 
@@ -151,6 +161,9 @@ struct NavFilterConfig {
   /// information) instead of the local vertical.
   bool altimeter_terrain_slope = true;
   double gate_probability = 0.9999;
+  /// Consecutive TRN fixes refused by the gate, agreeing with one another,
+  /// after which the position is reset to the fixes (0: never; above).
+  int trn_reset_after = 3;
 };
 
 /// Reads and validates every key of `nav` except `mode` (ConfigError naming

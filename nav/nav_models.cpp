@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "env/moon.h"
 
@@ -14,58 +15,92 @@ std::string CalcRangeToMap(const TerrainSource& map, const Eigen::Vector3d& p,
   const Geodetic g0 = E.CalcGeodetic(p);
   const Eigen::Vector3d up = E.CalcNormal(g0.lat_rad, g0.lon_rad);
   if (-d.dot(up) < 0.05) return "beam does not point down";
-  const double be = std::max(baseline_e_m, map.resolution_m());
-  const double bn = std::max(baseline_n_m, map.resolution_m());
-  // The map's plane around (lat, lon): heights at +-b East and North.
+  const double res = map.resolution_m();
   struct Plane {
     Eigen::Vector3d n_M;
+    double mean = 0.0;  // the plane's height at the centre
     double rough = 0.0;
     bool ok = false;
   };
-  // Least-squares plane through the 3 x 3 grid of heights at 0, +-b East
-  // and North; the residuals' RMS is the terrain the plane leaves out.
-  auto plane_at = [&](const Geodetic& g) {
+  // Weighted least-squares plane through the (2k + 1)^2 grid of heights at
+  // multiples of be / 2 East and bn / 2 North out to +-2 baselines, each
+  // weighted by a unit Gaussian of the baseline (k = 4), or through the 3 x 3
+  // grid at 0 and +-baseline unweighted (k = 1). The grid is symmetric, so the
+  // mean and the two slopes separate. The weighted residuals' RMS is the
+  // terrain the plane leaves out.
+  auto plane_at = [&](const Geodetic& g, double be, double bn, int k) {
     Plane pl;
     const double r_lat = E.CalcSurfaceRadius(g.lat_rad);
-    const double dlat = bn / r_lat, dlon = be / (r_lat * std::max(std::cos(g.lat_rad), 1e-6));
-    double h[3][3];
-    double mean = 0.0, ge = 0.0, gn = 0.0;
-    for (int a = -1; a <= 1; ++a) {
-      for (int c = -1; c <= 1; ++c) {
+    const double step = k == 1 ? 1.0 : 0.5;  // in baselines
+    const double dlat = step * bn / r_lat;
+    const double dlon = step * be / (r_lat * std::max(std::cos(g.lat_rad), 1e-6));
+    const int n = 2 * k + 1;
+    std::vector<double> h(static_cast<size_t>(n) * n), w1(n);
+    for (int a = -k; a <= k; ++a) {
+      const double u = a * step;
+      w1[a + k] = k == 1 ? 1.0 : std::exp(-0.5 * u * u);
+    }
+    double sw = 0.0, swh = 0.0, swe = 0.0, swn = 0.0, swee = 0.0, swnn = 0.0;
+    for (int a = -k; a <= k; ++a) {    // East
+      for (int c = -k; c <= k; ++c) {  // North
         const double v = map.CalcHeight(g.lat_rad + c * dlat, g.lon_rad + a * dlon);
         if (!std::isfinite(v)) return pl;
-        h[a + 1][c + 1] = v;
-        mean += v / 9.0;
-        ge += a * v / (6.0 * be);
-        gn += c * v / (6.0 * bn);
+        h[static_cast<size_t>(a + k) * n + (c + k)] = v;
+        const double w = w1[a + k] * w1[c + k];
+        const double xe = a * step * be, xn = c * step * bn;
+        sw += w;
+        swh += w * v;
+        swe += w * xe * v;
+        swn += w * xn * v;
+        swee += w * xe * xe;
+        swnn += w * xn * xn;
       }
     }
+    const double mean = swh / sw, ge = swe / swee, gn = swn / swnn;
     double ss = 0.0;
-    for (int a = -1; a <= 1; ++a) {
-      for (int c = -1; c <= 1; ++c) {
-        const double r = h[a + 1][c + 1] - (mean + ge * a * be + gn * c * bn);
-        ss += r * r;
+    for (int a = -k; a <= k; ++a) {
+      for (int c = -k; c <= k; ++c) {
+        const double w = w1[a + k] * w1[c + k];
+        const double r = h[static_cast<size_t>(a + k) * n + (c + k)] -
+                         (mean + ge * a * step * be + gn * c * step * bn);
+        ss += w * r * r;
       }
     }
     const Eigen::Vector3d n_enu = Eigen::Vector3d(-ge, -gn, 1.0).normalized();
     pl.n_M = E.CalcRotationEnu(g.lat_rad, g.lon_rad) * n_enu;
-    pl.rough = std::sqrt(ss / 6.0);
+    pl.mean = mean;
+    // Three parameters fitted: the unweighted grid's 9 - 3 degrees of
+    // freedom; the weighted one's effective count (sum w)^2 / sum w^2 less 3.
+    double sw2 = 0.0;
+    for (int a = -k; a <= k; ++a) {
+      for (int c = -k; c <= k; ++c) sw2 += std::pow(w1[a + k] * w1[c + k], 2);
+    }
+    const double dof = std::max(1.0, sw * sw / sw2 - 3.0);
+    pl.rough = std::sqrt(ss / sw * (sw * sw / sw2) / dof);
     pl.ok = true;
     return pl;
   };
+  // March along the beam to the map, each step along the local plane (two
+  // posts' baseline), then the plane of the uncertainty at the point met.
   double s = 0.0;
-  Plane pl;
+  Geodetic g;
   for (int i = 0; i < 30; ++i) {
     const Eigen::Vector3d q = p + s * d;
-    const Geodetic g = E.CalcGeodetic(q);
+    g = E.CalcGeodetic(q);
     const double hm = map.CalcHeight(g.lat_rad, g.lon_rad);
     if (!std::isfinite(hm)) return "beam leaves the onboard map";
     const double above = g.alt_m - hm;
-    pl = plane_at(g);
-    if (!pl.ok) return "beam leaves the onboard map";
     if (std::abs(above) < 1e-3) break;
-    s += above / std::max(-d.dot(pl.n_M), 0.05);
+    const Plane local = plane_at(g, 2.0 * res, 2.0 * res, 1);
+    if (!local.ok) return "beam leaves the onboard map";
+    s += above / std::max(-d.dot(local.n_M), 0.05);
   }
+  if (!(s > 0.0)) return "estimated position below the onboard map";
+  const Plane pl = plane_at(g, std::max(baseline_e_m, res), std::max(baseline_n_m, res), 4);
+  if (!pl.ok) return "beam leaves the onboard map";
+  // The range to the plane (its height at the point met, not the map's).
+  const double hm = map.CalcHeight(g.lat_rad, g.lon_rad);
+  s += (hm - pl.mean) / std::max(-d.dot(pl.n_M), 0.05);
   if (!(s > 0.0)) return "estimated position below the onboard map";
   *range_m = s;
   *normal_M = pl.n_M;

@@ -29,13 +29,17 @@ struct Linearization {
   Eigen::Matrix<double, M, M> R = Eigen::Matrix<double, M, M>::Zero();
 };
 
-/// Slant range from p_MB_M along the unit direction dir_M to `map`, and the
-/// outward normal in M of the map's plane there, fitted over +-baseline_e_m
-/// East and +-baseline_n_m North (at least the map's post spacing) by least
-/// squares through the 3 x 3 grid of heights at 0 and +-baseline. With
-/// `roughness_m`, also the RMS of the fit's residuals: the terrain the plane
-/// does not describe. Returns an empty string on success, else why there is
-/// no range.
+/// Slant range from p_MB_M along the unit direction dir_M to the map's plane
+/// where the beam meets `map`, and the plane's outward normal in M. The plane
+/// is the statistical linearisation of the map over the horizontal
+/// uncertainty: fitted by least squares to a 9 x 9 grid of heights out to
+/// +-2 baselines (baseline_e_m East, baseline_n_m North, at least the map's
+/// post spacing), each weighted by a unit Gaussian of the baseline, so that
+/// with a position known to hundreds of metres the plane is the terrain's
+/// regional trend, not the chance slope of a few heights. With
+/// `roughness_m`, also the weighted RMS of the fit's residuals: the terrain
+/// the plane does not describe. Returns an empty string on success, else why
+/// there is no range.
 std::string CalcRangeToMap(const TerrainSource& map, const Eigen::Vector3d& p_MB_M,
                            const Eigen::Vector3d& dir_M, double baseline_e_m, double baseline_n_m,
                            double* range_m, Eigen::Vector3d* normal_M,

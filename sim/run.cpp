@@ -20,6 +20,7 @@
 #include "env/gravity.h"
 #include "env/onboard_map.h"
 #include "nav/nav_filter.h"
+#include "nav/reacquire.h"
 #include "nav/smoother.h"
 #include "render/embree_scene.h"
 #include "render/ray_march.h"
@@ -214,7 +215,9 @@ nlohmann::json NavFilterJson(const NavFilter& filter, NavEstimator estimator, co
                  {"in_band", n.in_band()}};
   }
   nav["nis"] = nis;
-  if (const auto* sm = dynamic_cast<const Smoother*>(&filter)) {
+  const NavFilter* inner = &filter;
+  if (const auto* w = dynamic_cast<const TrnResetFilter*>(inner)) inner = &w->inner();
+  if (const auto* sm = dynamic_cast<const Smoother*>(inner)) {
     const SmootherStats& st = sm->stats();
     nav["smoother"] = {{"keyframes", st.keyframes},
                        {"solves", st.solves},

@@ -71,6 +71,10 @@ TEST(NavEkf, Deterministic) {
 
 TEST(NavEkf, GatingRejectsTrnOutliers) { navtest::ExpectGatingRejectsTrnOutliers(TestConfig()); }
 
+TEST(NavEkf, AnOverconfidentEstimateIsResetToAgreeingFixes) {
+  navtest::ExpectResetToTheTrnFixes(TestConfig());
+}
+
 TEST(NavEkf, CovarianceGrowsDuringAltimeterDropout) {
   navtest::ExpectCovarianceGrowsDuringAltimeterDropout(TestConfig());
 }
@@ -127,6 +131,10 @@ TEST(NavFilterConfig, ValidatesNamingTheKey) {
   EXPECT_NE(ErrorOf("nav: {initial_knowledge: {along: 1}}").find("nav.initial_knowledge.along"),
             std::string::npos);
   EXPECT_NE(ErrorOf("nav: {estimator: ukf}").find("nav.estimator"), std::string::npos);
+  EXPECT_NE(ErrorOf("nav: {trn_reset_after: -1}").find("nav.trn_reset_after"), std::string::npos);
+  EXPECT_EQ(
+      LoadNavFilterConfig(ConfigNode::LoadString("nav: {}", "n.yaml").Child("nav")).trn_reset_after,
+      3);
   EXPECT_NE(ErrorOf("nav: {gate_probability: 1.5}").find("nav.gate_probability"),
             std::string::npos);
   // Written back in full, and read again to the same values.

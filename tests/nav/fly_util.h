@@ -52,6 +52,11 @@ struct Scenario {
   bool altimeter = true;
   bool velocimeter = true;
   std::vector<std::pair<double, double>> trn_outliers;  // (from, to) times: fixes 500 m off
+  bool trn_outliers_scattered = false;  // outliers 500 m off in turn East, North, West, South
+  // An estimate that starts off and overconfident: this offset East [m] on
+  // the drawn initial error, and the initial covariance scaled by this.
+  double initial_offset_east_m = 0.0;
+  double initial_covariance_scale = 1.0;
   std::pair<double, double> altimeter_dropout{-1.0, -1.0};
 };
 
@@ -104,7 +109,8 @@ inline Outcome Fly(const Scenario& sc, uint64_t seed, const NavFilterConfig& cfg
   Eigen::Matrix<double, 6, 1> n0;
   for (int k = 0; k < 6; ++k) n0[k] = rng_init.Normal();
   const Eigen::Matrix<double, 6, 1> e0 = L0 * n0;
-  ekf.Initialize(0.0, p + e0.head<3>(), v + e0.tail<3>(), P0);
+  ekf.Initialize(0.0, p + e0.head<3>() + R_ME * Eigen::Vector3d(sc.initial_offset_east_m, 0, 0),
+                 v + e0.tail<3>(), sc.initial_covariance_scale * P0);
 
   // Sensor errors drawn from the filter's priors.
   Eigen::Vector3d ba;
@@ -197,7 +203,9 @@ inline Outcome Fly(const Scenario& sc, uint64_t seed, const NavFilterConfig& cfg
       fix.p_MS_M = p + R_MB * fix.p_BS_B;
       for (int k = 0; k < 3; ++k) fix.p_MS_M[k] += sc.trn_sigma_m * rng_aid.Normal();
       for (const auto& [from, to] : sc.trn_outliers) {
-        if (ts >= from && ts <= to) fix.p_MS_M += R_ME * Eigen::Vector3d(500.0, 0.0, 0.0);
+        if (ts < from || ts > to) continue;
+        const double turn = sc.trn_outliers_scattered ? 0.5 * kPi * (i / trn_every) : 0.0;
+        fix.p_MS_M += R_ME * Eigen::Vector3d(500.0 * std::cos(turn), 500.0 * std::sin(turn), 0.0);
       }
       fix.cov_p_M = Eigen::Matrix3d::Identity() * (sc.trn_sigma_m * sc.trn_sigma_m);
       ekf.Process(fix);
@@ -247,6 +255,59 @@ inline void ExpectGatingRejectsTrnOutliers(const NavFilterConfig& cfg) {
   EXPECT_EQ(rejected, 3);
   const Eigen::Matrix<double, 6, 1> sigma = o.covariance.diagonal().cwiseSqrt();
   for (int k = 0; k < 6; ++k) EXPECT_LT(std::abs(o.error[k]), 4.0 * sigma[k]) << k;
+}
+
+// An estimate 300 m off with a covariance a hundredth of its knowledge
+// refuses the fixes at its gate; the third consecutive refusal, agreeing with
+// the two before, resets the position to the fixes, and the fixes after it
+// are taken. Without the reset (trn_reset_after 0) every fix is refused.
+// Refused fixes that disagree with one another (outliers scattered around
+// the truth) never reset it.
+inline void ExpectResetToTheTrnFixes(NavFilterConfig cfg) {
+  Scenario sc;
+  sc.duration_s = 60.0;
+  sc.trn_period_s = 5.0;
+  sc.initial_offset_east_m = 300.0;
+  sc.initial_covariance_scale = 1e-4;
+  cfg.trn_reset_after = 3;
+  const Outcome o = Fly(sc, 21, cfg);
+  int refused = 0, accepted = 0, resets = 0;
+  double reset_t = -1.0;
+  for (const NavUpdateRecord& u : o.updates) {
+    if (u.type == "reset") {
+      ++resets;
+      reset_t = u.t_s;
+      EXPECT_NE(u.reason.find("3 consecutive refused"), std::string::npos) << u.reason;
+      EXPECT_NEAR(u.innovation.norm(), 300.0, 60.0);
+    }
+    if (u.type != "trn") continue;
+    if (resets == 0) {
+      EXPECT_FALSE(u.accepted) << u.t_s;
+      EXPECT_EQ(u.reason.rfind("gate: NIS", 0), 0u) << u.reason;
+      ++refused;
+    } else {
+      EXPECT_TRUE(u.accepted) << u.t_s << " " << u.reason;
+      accepted += u.accepted;
+    }
+  }
+  EXPECT_EQ(resets, 1);
+  EXPECT_EQ(refused, 3);
+  EXPECT_NEAR(reset_t, 15.0, 0.06);
+  EXPECT_EQ(accepted, 9);
+  EXPECT_LT(o.error.head<3>().norm(), 15.0);
+  // No reset: every fix refused, the estimate still 300 m off.
+  cfg.trn_reset_after = 0;
+  const Outcome off = Fly(sc, 21, cfg);
+  int taken = 0;
+  for (const NavUpdateRecord& u : off.updates) taken += u.type == "trn" && u.accepted;
+  EXPECT_EQ(taken, 0);
+  EXPECT_GT(off.error.head<3>().norm(), 200.0);
+  // Scattered refusals: no reset.
+  cfg.trn_reset_after = 3;
+  sc.trn_outliers = {{0.0, 60.0}};
+  sc.trn_outliers_scattered = true;
+  const Outcome scattered = Fly(sc, 21, cfg);
+  for (const NavUpdateRecord& u : scattered.updates) EXPECT_NE(u.type, "reset") << u.t_s;
 }
 
 // Without fixes or velocimeter, an altimeter dropout grows the vertical

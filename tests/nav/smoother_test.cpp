@@ -104,6 +104,10 @@ TEST(NavSmoother, GatingRejectsTrnOutliers) {
   navtest::ExpectGatingRejectsTrnOutliers(SmootherConfig());
 }
 
+TEST(NavSmoother, AnOverconfidentEstimateIsResetToAgreeingFixes) {
+  navtest::ExpectResetToTheTrnFixes(SmootherConfig());
+}
+
 TEST(NavSmoother, CovarianceGrowsDuringAltimeterDropout) {
   navtest::ExpectCovarianceGrowsDuringAltimeterDropout(SmootherConfig());
 }
