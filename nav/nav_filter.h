@@ -28,13 +28,13 @@
 //                weighted by the Gaussian of that sigma (nav/nav_models.h); the
 //                weighted RMS of the fit's residuals (the terrain the plane
 //                leaves out: the linearisation error) and map_sigma_m enter as
-//                noise. (A 3 x 3 grid at 0 and +-1 sigma fitted the chance
+//                noise. (A 3 x 3 grid at 0 and +-1 sigma would fit the chance
 //                slope of nine heights hundreds of metres apart.) Jacobian
 //                (altimeter_terrain_slope, the default) through the plane, d r / d p = -n' / (n'
 //                d): the slopes give horizontal information (terrain-relative altimetry), which can
-//                lock onto a wrong terrain feature when the horizontal uncertainty spans several
-//                (on closed_loop_lsam two of eight seeds lock 200-350 m off where the descent
-//                enters the procedural terrain patch). Without it, along the local vertical u, -u'
+//                still lock onto a wrong terrain feature when the horizontal uncertainty spans
+//                several (without TRN, 12 of 100 closed_loop_lsam runs end more than 50 m off;
+//                24 with a 3 x 3 grid). Without it, along the local vertical u, -u'
 //                / (u' d), with the plane's height change over the horizontal 1-sigma as further
 //                noise: no lock, but the terrain errors, correlated from sample to sample, move the
 //                horizontal estimate through its correlation with the vertical,
