@@ -358,7 +358,9 @@ def plot_trn(run_dir, events, plots_dir):
         return
     r = read_csv(path, TRN_COLUMNS, text_columns=("status", "method"))
     t = r["t_s"]
-    ok = np.array([s == "ok" for s in r["status"]], dtype=bool)
+    # outside_prior: a published fix beyond the prior's 3 sigma, for the filter to judge.
+    ok = np.array([s in ("ok", "outside_prior") for s in r["status"]], dtype=bool)
+    outside = np.array([s == "outside_prior" for s in r["status"]], dtype=bool)
     fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
     ax = axes[0]
     for comp, color in (("e", "tab:blue"), ("n", "tab:orange"), ("u", "tab:green")):
@@ -366,6 +368,8 @@ def plot_trn(run_dir, events, plots_dir):
         sig = r["sigma_%s_m" % comp]
         ax.plot(t[ok], err[ok], "o-", color=color, ms=3, label="%s error" % comp.upper())
         ax.fill_between(t[ok], -3 * sig[ok], 3 * sig[ok], color=color, alpha=0.12)
+        if outside.any():
+            ax.plot(t[outside], err[outside], "s", mfc="none", color=color, ms=6)
     ax.axhline(0, color="k", lw=0.5)
     ax.set_ylabel("fix - truth [m] (band: 3 sigma)")
     ax.set_title("TRN: camera position fix error in L")
@@ -374,6 +378,9 @@ def plot_trn(run_dir, events, plots_dir):
     n = np.arange(1, len(t) + 1)
     ax.step(t, 100.0 * np.cumsum(ok) / n, where="post", label="valid fixes so far")
     ax.plot(t[~ok], np.full((~ok).sum(), 100.0), "rx", label="failed")
+    if outside.any():
+        ax.plot(t[outside], np.full(outside.sum(), 100.0), "ks", mfc="none",
+                label="outside the prior (published)")
     ax.set_ylim(0, 105)
     ax.set_ylabel("availability [%]")
     ax.legend(loc="lower left", fontsize=8)

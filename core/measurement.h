@@ -115,7 +115,7 @@ struct TrnFixMeasurement : MeasurementHeader {
   Eigen::Matrix3d R_MS = Eigen::Matrix3d::Identity();  ///< sensor attitude at the frame time
   Eigen::Vector3d p_BS_B = Eigen::Vector3d::Zero();    ///< sensor position on B (mounting)
   std::string method;                                  ///< registration method (orb, ncc, ...)
-  std::string reason;                                  ///< why a fix failed; empty when valid
+  std::string reason;  ///< why a fix failed; for a valid one empty or a note (outside the prior)
   int inliers = 0;
   double score = std::numeric_limits<double>::quiet_NaN();
 };

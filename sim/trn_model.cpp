@@ -54,6 +54,7 @@ struct TrnModelConfig {
   /// navigation: the clamp on the 1-sigma taken from the estimate's covariance.
   double prior_sigma_min_m = 100.0;
   double prior_sigma_max_m = 1000.0;
+  bool reject_outside_prior = false;  ///< prior_check: reject
   std::vector<TrnMapSpec> maps;
   std::filesystem::path map_cache;
 };
@@ -170,12 +171,13 @@ class TrnModel final : public ScheduledModel {
           m.valid = true;
           m.p_MS_M = fix.p_MC_M;
           m.cov_p_M = fix.cov_p_M;
+          m.reason = fix.reason;  // empty, or the note that it lies outside the prior
         } else {
           m.reason = fix.reason;
         }
       }
     }
-    WriteRow(t, m, L.ToL(X_MC.translation()), L, fix.runtime_ms);
+    WriteRow(t, m, fix, L.ToL(X_MC.translation()), L);
     return {m};
   }
 
@@ -241,6 +243,7 @@ class TrnModel final : public ScheduledModel {
       trn::FixConfig fc;
       fc.registration.method = cfg_.method;
       fc.prior_sigma_m = cfg_.prior_sigma_m;
+      fc.reject_outside_prior = cfg_.reject_outside_prior;
       lm.fixer = std::make_unique<trn::PositionFixer>(*lm.map, fc);
       maps_.push_back(std::move(lm));
     }
@@ -268,14 +271,15 @@ class TrnModel final : public ScheduledModel {
     return best;
   }
 
-  void WriteRow(SimTime t, const TrnFixMeasurement& m, const Eigen::Vector3d& truth_L,
-                const LandingFrame& L, double runtime_ms) {
+  void WriteRow(SimTime t, const TrnFixMeasurement& m, const trn::PositionFix& fix,
+                const Eigen::Vector3d& truth_L, const LandingFrame& L) {
     ++frames_;
     if (out_dir_.empty()) return;
     if (!index_) {
       index_ = std::make_unique<AtomicOutputFile>(out_dir_ / "sensors" / (name_ + ".csv"));
       index_->stream() << "t_s,status,method,fix_e_m,fix_n_m,fix_u_m,truth_e_m,truth_n_m,"
-                          "truth_u_m,sigma_e_m,sigma_n_m,sigma_u_m,inliers,score,runtime_ms\n";
+                          "truth_u_m,sigma_e_m,sigma_n_m,sigma_u_m,inliers,score,runtime_ms,"
+                          "prior_offset_sigma\n";
     }
     Eigen::Vector3d p = Eigen::Vector3d::Constant(std::nan(""));
     Eigen::Vector3d s = p;
@@ -285,9 +289,13 @@ class TrnModel final : public ScheduledModel {
     }
     index_->stream() << fmt::format(
         "{:.6f},{},{},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{},{:.4f},"
-        "{:.1f}\n",
-        t.seconds(), m.valid ? "ok" : "failed", m.method, p.x(), p.y(), p.z(), truth_L.x(),
-        truth_L.y(), truth_L.z(), s.x(), s.y(), s.z(), m.inliers, m.score, runtime_ms);
+        "{:.1f},{:.2f}\n",
+        t.seconds(),
+        !m.valid            ? "failed"
+        : fix.outside_prior ? "outside_prior"
+                            : "ok",
+        m.method, p.x(), p.y(), p.z(), truth_L.x(), truth_L.y(), truth_L.z(), s.x(), s.y(), s.z(),
+        m.inliers, m.score, fix.runtime_ms, fix.prior_offset_sigma);
     if (!m.valid) spdlog::debug("{}: t = {:.1f} s failed: {}", name_, t.seconds(), m.reason);
   }
 
@@ -362,6 +370,13 @@ void RegisterTrnModel(ScheduledModelRegistry* registry) {
         cfg.CheckPositive("prior_sigma_min_m", c.prior_sigma_min_m);
         cfg.Read("prior_sigma_max_m", &c.prior_sigma_max_m);
         cfg.CheckRange("prior_sigma_max_m", c.prior_sigma_max_m, c.prior_sigma_min_m, 1e6);
+        std::string check = c.prior == TrnPrior::kNavigation ? "report" : "reject";
+        cfg.Read("prior_check", &check);
+        if (check != "report" && check != "reject") {
+          cfg.Fail("prior_check",
+                   fmt::format("unknown prior_check '{}' (report or reject)", check));
+        }
+        c.reject_outside_prior = check == "reject";
         if (cfg.Has("map_cache")) cfg.ReadPath("map_cache", &c.map_cache);
         cfg.Require("maps");
         for (const ConfigNode& m : cfg.Sequence("maps")) {

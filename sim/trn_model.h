@@ -6,9 +6,10 @@
 // from a prior pose, publishes a TrnFixMeasurement and writes a row of
 // sensors/<name>.csv:
 //   t_s,status,method,fix_e_m,fix_n_m,fix_u_m,truth_e_m,truth_n_m,truth_u_m,
-//   sigma_e_m,sigma_n_m,sigma_u_m,inliers,score,runtime_ms
+//   sigma_e_m,sigma_n_m,sigma_u_m,inliers,score,runtime_ms,prior_offset_sigma
 // (camera position in L; truth from this model's truth side, never given to
-// the registration).
+// the registration; prior_offset_sigma the fix's horizontal distance from
+// the prior over the prior's 1-sigma; status ok, outside_prior or failed).
 //
 // The prior: the pose TRN starts from (the attitude is known onboard, 3DOF:
 // a nadir camera). `prior: navigation` (the default): the flight software's
@@ -21,6 +22,14 @@
 // N(0, prior_sigma_m) per axis (and a vertical one of a quarter of that)
 // each frame, from the model's random stream (the registration's accuracy
 // from a known prior error, independent of any navigation).
+//
+// `prior_check`: `report` (the default with prior: navigation) publishes a
+// fix that lies beyond prior_sigma_count sigma of the prior (status
+// outside_prior), for the filter to gate against its own covariance and, when
+// consecutive ones agree before any fix was accepted, to reset to
+// (nav/reacquire.h): a prior from an overconfident estimate must not refuse
+// the true match; `reject` (the default with prior: truth_error, whose sigma
+// is the drawn error's own) refuses it as the registration's outlier.
 //
 // Maps: built at the first frame from the run's terrain (trn/map_database.h),
 // each map's sun = the descent's sun + map_sun_offset_deg; or read from and
@@ -45,6 +54,7 @@
 //     prior_sigma_m: 100                  # truth_error: the drawn error's 1-sigma
 //     prior_sigma_min_m: 100              # navigation: the clamp on the sigma
 //     prior_sigma_max_m: 1000
+//     prior_check: report                 # report | reject (see above)
 //     maps:                               # centre east/north in L, size, GSD
 //       - {center_m: [-20000, 0], size_m: [44000, 10000], gsd_m: 12}
 //       - {center_m: [-6000, 0], size_m: [14000, 6000], gsd_m: 6}

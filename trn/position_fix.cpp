@@ -116,9 +116,11 @@ void FixConfig::Validate() const {
 }
 
 PositionFixer::PositionFixer(const MapDatabase& map, FixConfig config)
-    : map_(map),
-      config_((config.Validate(), config)),
-      registrar_(map.CalcMapImage(), config.registration) {}
+    : map_(map), config_((config.Validate(), config)), registrar_(map.CalcMapImage(), [&config] {
+        RegistrationConfig r = config.registration;
+        r.reject_outside_prior = config.reject_outside_prior;
+        return r;
+      }()) {}
 
 PositionFixer::~PositionFixer() = default;
 
@@ -322,10 +324,20 @@ PositionFix PositionFixer::CalcFix(const GrayImage& image_in, const PinholeCamer
       Ellipsoid::Moon().CalcRotationEnu(g.lat_rad, g.lon_rad).transpose() *
       (c - X_MC_prior.translation());
   const double lim = config_.prior_sigma_count * config_.prior_sigma_m + 2 * map_.config().gsd_m;
-  if (d_enu.head<2>().norm() > lim || !c.allFinite()) {
-    fix.reason = fmt::format("position {:.0f} m from the prior (limit {:.0f} m)",
-                             d_enu.head<2>().norm(), lim);
+  const double off = d_enu.head<2>().norm();
+  fix.prior_offset_sigma = off / config_.prior_sigma_m;
+  if (!c.allFinite()) {
+    fix.reason = "the position solve diverged";
     return done();
+  }
+  fix.outside_prior = off > lim || fix.registration.outside_prior;
+  if (off > lim && config_.reject_outside_prior) {
+    fix.reason = fmt::format("position {:.0f} m from the prior (limit {:.0f} m)", off, lim);
+    return done();
+  }
+  if (fix.outside_prior) {
+    fix.reason = fmt::format("outside the prior: position {:.0f} m from it ({:.1f} sigma)", off,
+                             fix.prior_offset_sigma);
   }
   fix.valid = true;
   return done();

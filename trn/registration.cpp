@@ -786,8 +786,10 @@ struct ImageRegistrar::Impl {
   }
 
   // ------------------------------------------------------------- checks ---
+  // The checks of a solution; *outside_prior (when given) is set when its
+  // centre lies beyond the prior's limit and reject_outside_prior is false.
   std::string CheckGeometry(const Eigen::Matrix3d& H, const cv::Size& size,
-                            const RegistrationPrior& prior) const {
+                            const RegistrationPrior& prior, bool* outside_prior = nullptr) const {
     const Eigen::Vector2d c = Center(size);
     double w;
     const Eigen::Matrix2d J = CalcJacobian(H, c, &w);
@@ -823,10 +825,11 @@ struct ImageRegistrar::Impl {
     if (prior.has_center) {
       const double d = (m - prior.center_in_map_px).norm();
       const double lim = cfg.prior_sigma_count * prior.center_sigma_px + 2.0;
-      if (d > lim) {
+      if (d > lim && cfg.reject_outside_prior) {
         return fmt::format("inconsistent with the prior: centre {:.1f} px from it (limit {:.1f})",
                            d, lim);
       }
+      if (outside_prior != nullptr) *outside_prior = d > lim;
     }
     if (prior.has_homography) {
       double wp;
@@ -919,7 +922,7 @@ struct ImageRegistrar::Impl {
     if (method == RegistrationMethod::kNcc) r.matches = fine_matches;
     r.inliers = static_cast<int>(r.correspondences.size());
     r.H_map_image = H;
-    if (std::string g = CheckGeometry(H, img.f.size(), prior); !g.empty()) {
+    if (std::string g = CheckGeometry(H, img.f.size(), prior, &r.outside_prior); !g.empty()) {
       r.reason = g;
       return r;
     }

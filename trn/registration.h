@@ -109,6 +109,12 @@ struct RegistrationConfig {
   double prior_scale_tolerance = 0.2;
   double prior_rotation_tolerance_deg = 12.0;
   double prior_sigma_count = 3.0;  ///< centre within this many sigma (+ 2 px)
+  /// true: a solution whose centre lies farther from the prior's than
+  /// prior_sigma_count sigma (+ 2 px) is refused; false: it is kept with
+  /// RegistrationResult::outside_prior set, for a filter downstream to judge
+  /// against its own covariance (a prior from an overconfident estimate would
+  /// otherwise refuse the true match for ever).
+  bool reject_outside_prior = true;
 
   /// Throws ConfigError naming the field for values out of range.
   void Validate() const;
@@ -145,6 +151,8 @@ struct RegistrationResult {
   Eigen::Vector2d image_center_in_map_px = Eigen::Vector2d::Zero();
   /// RMS of the final fit's residuals [map px].
   double residual_rms_px = 0.0;
+  /// The centre lies beyond the prior's limit (kept: reject_outside_prior false).
+  bool outside_prior = false;
   double runtime_ms = 0.0;
   std::vector<Correspondence> correspondences;  ///< the final fit's inliers
 

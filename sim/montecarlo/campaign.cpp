@@ -445,11 +445,18 @@ void AggregateCampaign(const std::filesystem::path& dir) {
       used_landed.push_back(used);
       remaining_landed.push_back(JsonNum(s.value("propellant_remaining_kg", nlohmann::json())));
     }
-    double nees_mean = kNaN;
-    if (std::filesystem::exists(rd / "nav" / "estimate.csv")) {
-      nees_mean = CalcMeanNees(rd / "nav" / "estimate.csv");
-      if (std::isfinite(nees_mean)) nees.push_back(nees_mean);
-    }
+    // A run's mean NEES: the run's own, over the full 6 x 6 covariance of
+    // every estimate (summary.json nav.nees_mean); for a record without it,
+    // from the recorded 3-sigma of nav/estimate.csv (its diagonal only).
+    auto run_nees = [](const nlohmann::json& nav, const std::filesystem::path& csv) {
+      if (nav.is_object() && nav.contains("nees_mean") && nav["nees_mean"].is_number()) {
+        return JsonNum(nav["nees_mean"]);
+      }
+      return std::filesystem::exists(csv) ? CalcMeanNees(csv) : kNaN;
+    };
+    const nlohmann::json no_nav;
+    double nees_mean = run_nees(s.contains("nav") ? s["nav"] : no_nav, rd / "nav" / "estimate.csv");
+    if (std::isfinite(nees_mean)) nees.push_back(nees_mean);
     if (s.contains("hda") && s["hda"].is_object()) {
       const nlohmann::json& h = s["hda"];
       ++hda.runs;
@@ -503,10 +510,8 @@ void AggregateCampaign(const std::filesystem::path& dir) {
       if (std::isfinite(nees_mean)) flying_nav.nees.push_back(nees_mean);
       if (s["nav"].contains("baseline") && s["nav"]["baseline"].is_object()) {
         std::tie(base_dp, base_dv) = nav_errors(s["nav"]["baseline"], &baseline_nav);
-        if (std::filesystem::exists(rd / "nav" / "baseline_estimate.csv")) {
-          base_nees = CalcMeanNees(rd / "nav" / "baseline_estimate.csv");
-          if (std::isfinite(base_nees)) baseline_nav.nees.push_back(base_nees);
-        }
+        base_nees = run_nees(s["nav"]["baseline"], rd / "nav" / "baseline_estimate.csv");
+        if (std::isfinite(base_nees)) baseline_nav.nees.push_back(base_nees);
       }
     }
     std::string row = fmt::format("{},{},{}", i, seed, outcome);
@@ -589,8 +594,9 @@ void AggregateCampaign(const std::filesystem::path& dir) {
                  {"band_95", {Num(band.lo), Num(band.hi)}},
                  {"consistent", ns.mean >= band.lo && ns.mean <= band.hi},
                  {"note",
-                  "per-run mean NEES over the 6 position and velocity states (diagonal "
-                  "covariance from the recorded 3-sigma); runs * mean ~ chi-square(runs * 6)"}};
+                  "per-run mean NEES over the 6 position and velocity states with their full "
+                  "covariance (summary.json nav.nees_mean; for a run without it, the diagonal "
+                  "of the recorded 3-sigma); runs * mean ~ chi-square(runs * 6)"}};
   }
   // The estimators side by side: the flying one and its baseline (nav.baseline).
   auto nav_json = [&](const NavTally& t) {

@@ -100,5 +100,32 @@ TEST(ClosedLoopTrn, SmootherLandsOnTheFixesWithTheEkfBeside) {
   EXPECT_TRUE(fs::exists(dir / "nav" / "baseline_estimate.csv"));
 }
 
+// Run 73 of the smoother's campaign (`trnsim mc-worker`, the command a
+// campaign runs for each run): the estimate reaches the first frame about
+// 530 m off while its covariance claims 100 m. The registration finds the
+// true match 5 sigma from that prior and, under prior_check: report, publishes
+// it (status outside_prior); the filter's gate refuses three such fixes that
+// agree with one another, the filter is reset to them and the run lands
+// (measured 1.4 m; refused by the registration, the run crashed 800 m off).
+TEST(ClosedLoopTrn, AnEstimateOffBeyondItsCovarianceIsResetToTheFixesOutsideThePrior) {
+  const fs::path dir = testing::MakeTempDir("closed_loop_trn_reset");
+  const std::string scenario =
+      (testing::SourceDir() / "data/scenarios/closed_loop_lsam_trn_smoother.yaml").string();
+  const auto r = testing::RunCli("mc-worker " + scenario + " --run 73 --out " + dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json s = nlohmann::json::parse(ReadTextFile(dir / "summary.json"));
+  EXPECT_EQ(s["outcome"], "landed") << s["reason"];
+  EXPECT_LT(s["touchdown"]["position_error_m"].get<double>(), 10.0);
+  const nlohmann::json& u = s["nav"]["updates"];
+  ASSERT_TRUE(u.contains("reset")) << u.dump();
+  EXPECT_GE(u["reset"]["accepted"].get<long>(), 1);
+  EXPECT_GE(u["trn"]["accepted"].get<long>(), 20);
+  std::ifstream csv(dir / "sensors" / "trn.csv");
+  std::string row;
+  int outside = 0;
+  while (std::getline(csv, row)) outside += row.find(",outside_prior,") != std::string::npos;
+  EXPECT_GE(outside, 3);
+}
+
 }  // namespace
 }  // namespace trnsim

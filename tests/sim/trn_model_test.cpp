@@ -32,14 +32,14 @@ std::vector<Row> ReadTrnCsv(const std::filesystem::path& path) {
   std::getline(in, line);
   EXPECT_EQ(line,
             "t_s,status,method,fix_e_m,fix_n_m,fix_u_m,truth_e_m,truth_n_m,truth_u_m,sigma_e_m,"
-            "sigma_n_m,sigma_u_m,inliers,score,runtime_ms");
+            "sigma_n_m,sigma_u_m,inliers,score,runtime_ms,prior_offset_sigma");
   std::vector<Row> rows;
   while (std::getline(in, line)) {
     std::vector<std::string> f;
     std::stringstream ls(line);
     std::string c;
     while (std::getline(ls, c, ',')) f.push_back(c);
-    if (f.size() != 15) continue;
+    if (f.size() != 16) continue;
     Row r;
     r.t_s = std::stod(f[0]);
     r.ok = f[1] == "ok";
@@ -121,6 +121,7 @@ TEST(TrnModel, RejectsBadConfigurationNamingTheKey) {
              "prior_sigma_min_m");
   expect_key("prior: truth_error", "prior: navigation\n    prior_sigma_max_m: 10",
              "prior_sigma_max_m");
+  expect_key("prior: truth_error", "prior: truth_error\n    prior_check: ignore", "prior_check");
   expect_key("map_sun_offset_deg: [20, 5]", "map_sun_offset_deg: [20, 80]", "map_sun_offset_deg");
 }
 

@@ -202,6 +202,29 @@ TEST_F(Registration, FixInconsistentWithThePriorFails) {
   EXPECT_FALSE(r.ok()) << r.BriefReport();
 }
 
+TEST_F(Registration, FixOutsideThePriorIsKeptAndFlaggedWhenAsked) {
+  // The same view and prior as above, with the filter downstream to judge.
+  RegistrationConfig cfg;
+  cfg.reject_outside_prior = false;
+  ImageRegistrar reg(map_->CalcMapImage(), cfg);
+  const Eigen::Matrix3d H = MakeHomography(kW, kH, {300.0, 260.0}, 0.1, 1.0);
+  const GrayImage img = WarpFromMap(reg.map(), H, kW, kH);
+  RegistrationPrior prior;
+  prior.has_center = true;
+  prior.center_in_map_px = {200.0, 360.0};  // 141 px away, the limit 32 px
+  prior.center_sigma_px = 10.0;
+  const RegistrationResult far = reg.Register(img, prior, RegistrationMethod::kOrb);
+  ASSERT_TRUE(far.ok()) << far.BriefReport();
+  EXPECT_TRUE(far.outside_prior);
+  EXPECT_LT((far.image_center_in_map_px - Eigen::Vector2d(300.0, 260.0)).norm(), 1.0)
+      << far.BriefReport();
+  prior.center_in_map_px = {310.0, 250.0};  // 14 px away: inside
+  const RegistrationResult near = reg.Register(img, prior, RegistrationMethod::kOrb);
+  ASSERT_TRUE(near.ok()) << near.BriefReport();
+  EXPECT_FALSE(near.outside_prior);
+  EXPECT_LT((near.image_center_in_map_px - far.image_center_in_map_px).norm(), 0.1);
+}
+
 TEST_F(Registration, IdenticalInputsGiveIdenticalResults) {
   const Eigen::Matrix3d H = MakeHomography(kW, kH, {290.0, 270.0}, 0.4, 0.9, 1e-4, 0);
   for (RegistrationMethod m : {RegistrationMethod::kOrb, RegistrationMethod::kNcc}) {
