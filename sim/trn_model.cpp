@@ -171,10 +171,8 @@ class TrnModel final : public ScheduledModel {
           m.valid = true;
           m.p_MS_M = fix.p_MC_M;
           m.cov_p_M = fix.cov_p_M;
-          m.reason = fix.reason;  // empty, or the note that it lies outside the prior
-        } else {
-          m.reason = fix.reason;
         }
+        m.reason = fix.reason;  // valid: empty, or the note that it lies outside the prior
       }
     }
     WriteRow(t, m, fix, L.ToL(X_MC.translation()), L);
@@ -243,7 +241,7 @@ class TrnModel final : public ScheduledModel {
       trn::FixConfig fc;
       fc.registration.method = cfg_.method;
       fc.prior_sigma_m = cfg_.prior_sigma_m;
-      fc.reject_outside_prior = cfg_.reject_outside_prior;
+      fc.registration.reject_outside_prior = cfg_.reject_outside_prior;
       lm.fixer = std::make_unique<trn::PositionFixer>(*lm.map, fc);
       maps_.push_back(std::move(lm));
     }

@@ -116,11 +116,9 @@ void FixConfig::Validate() const {
 }
 
 PositionFixer::PositionFixer(const MapDatabase& map, FixConfig config)
-    : map_(map), config_((config.Validate(), config)), registrar_(map.CalcMapImage(), [&config] {
-        RegistrationConfig r = config.registration;
-        r.reject_outside_prior = config.reject_outside_prior;
-        return r;
-      }()) {}
+    : map_(map),
+      config_((config.Validate(), config)),
+      registrar_(map.CalcMapImage(), config.registration) {}
 
 PositionFixer::~PositionFixer() = default;
 
@@ -331,7 +329,7 @@ PositionFix PositionFixer::CalcFix(const GrayImage& image_in, const PinholeCamer
     return done();
   }
   fix.outside_prior = off > lim || fix.registration.outside_prior;
-  if (off > lim && config_.reject_outside_prior) {
+  if (off > lim && config_.registration.reject_outside_prior) {
     fix.reason = fmt::format("position {:.0f} m from the prior (limit {:.0f} m)", off, lim);
     return done();
   }

@@ -22,8 +22,9 @@
 // A fix is rejected (valid = false with the reason) when the registration
 // fails, fewer than 6 correspondences hit the DEM, or the position is farther
 // from the prior than prior_sigma_count * prior_sigma_m (horizontal) allows.
-// With reject_outside_prior false the last (and the registration's centre
-// check against the prior) only flags the fix, outside_prior: a navigation
+// With registration.reject_outside_prior false the last (and the
+// registration's centre check against the prior) only flags the fix,
+// outside_prior: a navigation
 // filter then judges it against its own covariance, and one whose estimate
 // has drifted beyond its claimed uncertainty can still be given the truth.
 //
@@ -67,9 +68,6 @@ struct FixConfig {
   RegistrationConfig registration;
   double prior_sigma_m = 300.0;  ///< horizontal 1-sigma of the prior position
   double prior_sigma_count = 3.0;
-  /// false: a fix (or registration) beyond the prior's limit is kept and
-  /// flagged outside_prior; the registration's own flag is set from this.
-  bool reject_outside_prior = true;
   double min_pixel_sigma_px = 0.3;
   double map_sigma_px = 0.25;
   /// Below this many map px per image px (from the prior), the image is
@@ -91,7 +89,8 @@ struct PositionFix {
   double runtime_ms = 0.0;       ///< prior + registration + solve
   /// Horizontal distance from the prior over the prior's 1-sigma.
   double prior_offset_sigma = std::numeric_limits<double>::quiet_NaN();
-  /// Beyond prior_sigma_count sigma of the prior (kept: reject_outside_prior false).
+  /// Beyond prior_sigma_count sigma of the prior (kept: registration.reject_outside_prior
+  /// false).
   bool outside_prior = false;
 
   /// JSON: status, reason, method, inliers, score, runtime_ms, p_MC_M, cov_p_M,

@@ -454,8 +454,8 @@ void AggregateCampaign(const std::filesystem::path& dir) {
       }
       return std::filesystem::exists(csv) ? CalcMeanNees(csv) : kNaN;
     };
-    const nlohmann::json no_nav;
-    double nees_mean = run_nees(s.contains("nav") ? s["nav"] : no_nav, rd / "nav" / "estimate.csv");
+    const double nees_mean =
+        run_nees(s.value("nav", nlohmann::json()), rd / "nav" / "estimate.csv");
     if (std::isfinite(nees_mean)) nees.push_back(nees_mean);
     if (s.contains("hda") && s["hda"].is_object()) {
       const nlohmann::json& h = s["hda"];
