@@ -12,6 +12,7 @@
 namespace trnsim {
 
 class GeoRaster;  // env/geo_raster.h
+struct GeoGrid;   // env/geo_raster.h
 
 /// A latitude/longitude box [rad]; lon_min may exceed lon_max across the wrap.
 struct GeoBox {
@@ -37,6 +38,15 @@ class TerrainSource {
   virtual double CalcHeightAt(double lat_rad, double lon_rad, double spacing_m) const {
     (void)spacing_m;
     return CalcHeight(lat_rad, lon_rad);
+  }
+  /// Prepares what CalcHeightAt will read at every post of `grid` for
+  /// `spacing_m`, over `threads` threads: sources with a tile cache make the
+  /// missing tiles there, each one once, so that threads sampling neighbouring
+  /// rows do not make the same tile twice. The default does nothing.
+  virtual void PrefetchGrid(const GeoGrid& grid, double spacing_m, int threads) const {
+    (void)grid;
+    (void)spacing_m;
+    (void)threads;
   }
   /// Distance [m] from (lat, lon) to the edge of the coverage, for sources
   /// whose coverage is not their lat/lon box (NaN: use bounds()).

@@ -115,6 +115,11 @@ double TerrainStack::CalcHeightAt(double lat, double lon, double spacing_m) cons
   return h;
 }
 
+void TerrainStack::PrefetchGrid(const GeoGrid& grid, double spacing_m, int threads) const {
+  base_->PrefetchGrid(grid, spacing_m, threads);
+  for (const Layer& l : layers_) l.source->PrefetchGrid(grid, spacing_m, threads);
+}
+
 double TerrainStack::CalcResolutionAt(double lat, double lon) const {
   double res = base_->resolution_m();
   for (int i = 0; i < num_layers(); ++i) {

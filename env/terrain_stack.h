@@ -90,6 +90,8 @@ class TerrainStack final : public TerrainSource {
 
   /// Heights for posts `spacing_m` apart: each layer's CalcHeightAt.
   double CalcHeightAt(double lat_rad, double lon_rad, double spacing_m) const override;
+  /// Each source's PrefetchGrid.
+  void PrefetchGrid(const GeoGrid& grid, double spacing_m, int threads) const override;
   bool has_levels_of_detail() const override;
   /// The finest resolution of the layers with weight > 0 at (lat, lon).
   double CalcResolutionAt(double lat_rad, double lon_rad) const;

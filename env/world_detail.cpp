@@ -12,6 +12,8 @@
 
 #include "core/config.h"
 #include "core/rng.h"
+#include "core/threads.h"
+#include "env/geo_raster.h"
 #include "env/moon.h"
 
 namespace trnsim {
@@ -581,6 +583,22 @@ std::shared_ptr<const std::vector<float>> WorldDetail::Tile(int level, int64_t t
   return tile;
 }
 
+int WorldDetail::PrefetchTiles(int level, const std::vector<std::pair<int64_t, int64_t>>& tiles,
+                               int threads) const {
+  Impl& m = *impl_;
+  std::vector<std::pair<int64_t, int64_t>> missing;
+  {
+    const std::lock_guard lock(m.mutex);
+    if (tiles.size() > m.max_tiles / 2) return 0;
+    for (const auto& [ti, tj] : tiles) {
+      if (m.tiles.find(TileKey{level, ti, tj}) == m.tiles.end()) missing.emplace_back(ti, tj);
+    }
+  }
+  ParallelFor(static_cast<int>(missing.size()), std::max(1, threads),
+              [&](int i) { Tile(level, missing[i].first, missing[i].second); });
+  return static_cast<int>(missing.size());
+}
+
 double WorldDetail::CalcCached(double x, double y, double s) const {
   const int level = LevelFor(s);
   const double sl = LevelSpacing(level);
@@ -820,6 +838,32 @@ double WorldDetailTerrain::CalcHeightAt(double lat, double lon, double spacing_m
   const Eigen::Vector2d q = detail_.projection().Forward(lat, lon);
   if (!detail_.InCoverage(q.x(), q.y())) return std::numeric_limits<double>::quiet_NaN();
   return detail_.CalcCached(q.x(), q.y(), spacing_m);
+}
+
+void WorldDetailTerrain::PrefetchGrid(const GeoGrid& g, double spacing_m, int threads) const {
+  if (g.rows < 1 || g.cols < 1) return;
+  const int level = detail_.LevelFor(spacing_m);
+  const double sl = detail_.LevelSpacing(level);
+  constexpr int kStride = 32;
+  std::vector<std::pair<int64_t, int64_t>> tiles;
+  auto visit = [&](int r, int c) {
+    const Eigen::Vector2d q =
+        detail_.projection().Forward(g.lat_of_row(r), WrapLongitude(g.lon_of_col(c)));
+    if (!detail_.InCoverage(q.x(), q.y())) return;
+    // As CalcCached finds the tile of a point.
+    tiles.emplace_back(FloorDiv(static_cast<int64_t>(std::floor(q.x() / sl)), WorldDetail::kTile),
+                       FloorDiv(static_cast<int64_t>(std::floor(q.y() / sl)), WorldDetail::kTile));
+  };
+  for (int r = 0;; r = std::min(r + kStride, g.rows - 1)) {
+    for (int c = 0;; c = std::min(c + kStride, g.cols - 1)) {
+      visit(r, c);
+      if (c == g.cols - 1) break;
+    }
+    if (r == g.rows - 1) break;
+  }
+  std::sort(tiles.begin(), tiles.end());
+  tiles.erase(std::unique(tiles.begin(), tiles.end()), tiles.end());
+  detail_.PrefetchTiles(level, tiles, threads);
 }
 
 bool WorldDetailTerrain::Covers(double lat, double lon) const {

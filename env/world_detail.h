@@ -52,6 +52,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "env/procedural.h"
@@ -166,6 +167,12 @@ class WorldDetail {
   /// Posts of tile (level, ti, tj): (kTile + 1)^2 floats, row-major from the south-west.
   std::shared_ptr<const std::vector<float>> Tile(int level, int64_t ti, int64_t tj) const;
 
+  /// Makes the missing tiles of `level` among `tiles` ((ti, tj) pairs), each
+  /// one once, over `threads` threads; returns how many it made. Does nothing
+  /// (returns 0) when they would fill more than half the cache.
+  int PrefetchTiles(int level, const std::vector<std::pair<int64_t, int64_t>>& tiles,
+                    int threads) const;
+
   /// Whether the plane point lies in the coverage rectangle.
   bool InCoverage(double x_m, double y_m) const;
   /// Distance [m] from a plane point inside the coverage to its nearest edge
@@ -205,6 +212,10 @@ class WorldDetailTerrain final : public TerrainSource {
   double resolution_m() const override { return detail_.config().finest_m; }
   std::string description() const override;
   bool has_levels_of_detail() const override { return true; }
+  /// The tiles that the grid's posts read: found from every 32nd post of
+  /// every 32nd row (and the last ones) mapped into the plane; a tile that
+  /// only a sliver of the grid between those posts reads is made on demand.
+  void PrefetchGrid(const GeoGrid& grid, double spacing_m, int threads) const override;
   double CalcEdgeDistance_m(double lat_rad, double lon_rad) const override;
 
   const WorldDetail& detail() const { return detail_; }

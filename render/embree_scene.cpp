@@ -954,6 +954,7 @@ EmbreeScene::EmbreeScene(const TerrainSource& terrain, std::vector<SceneLayer> l
     h.resize(static_cast<size_t>(g.rows) * g.cols);
     // Detail the layer's posts can hold (env/world_detail.h).
     const double spacing_m = GridSpacing_m(g);
+    terrain.PrefetchGrid(g, spacing_m, static_cast<int>(nthreads));
     ParallelFor(g.rows, static_cast<int>(nthreads), [&](int r) {
       const double lat = g.lat_of_row(r);
       for (int c = 0; c < g.cols; ++c) {

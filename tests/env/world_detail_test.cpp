@@ -8,10 +8,13 @@
 
 #include <cmath>
 #include <cstring>
+#include <set>
 #include <thread>
 
 #include "core/config.h"
 #include "core/errors.h"
+#include "core/threads.h"
+#include "env/geo_raster.h"
 #include "env/moon.h"
 #include "env/terrain_stack.h"
 #include "tests/test_util.h"
@@ -170,6 +173,64 @@ TEST(WorldDetail, TheCacheServesTheTilesPostsAndEvictsUnderItsCap) {
   EXPECT_EQ(w.LevelFor(0.25), 0);
   EXPECT_EQ(w.LevelFor(0.6), 1);
   EXPECT_EQ(w.LevelFor(1.0), 2);
+}
+
+TEST(WorldDetailTerrain, PrefetchingAGridMakesEachTileItReadsOnceAndChangesNoHeight) {
+  WorldDetailConfig cfg = SmallConfig();
+  cfg.cache_mb = 256.0;
+  // A lat/lon grid of 1 km at 0.5 m posts about a point 3 km north-east of
+  // the site: level 1, tiles of 128 m, about 80 of them.
+  const GeoGrid g =
+      MakeLocalGrid(cfg.site_lat_rad + 3000.0 / Ellipsoid::Moon().a(),
+                    cfg.site_lon_rad + 3000.0 / Ellipsoid::Moon().a(), 1000.0, 1000.0, 0.5);
+  const double spacing = 0.5;
+  // Every tile the posts read, post by post.
+  const WorldDetailTerrain t(cfg);
+  const int level = t.detail().LevelFor(spacing);
+  ASSERT_EQ(level, 1);
+  const double sl = t.detail().LevelSpacing(level);
+  std::set<std::pair<int64_t, int64_t>> read;
+  for (int r = 0; r < g.rows; ++r) {
+    for (int c = 0; c < g.cols; ++c) {
+      const Eigen::Vector2d q = t.detail().projection().Forward(g.lat_of_row(r), g.lon_of_col(c));
+      read.emplace(static_cast<int64_t>(std::floor(std::floor(q.x() / sl) / WorldDetail::kTile)),
+                   static_cast<int64_t>(std::floor(std::floor(q.y() / sl) / WorldDetail::kTile)));
+    }
+  }
+  ASSERT_GT(read.size(), 60u);
+
+  t.PrefetchGrid(g, spacing, 2);
+  const DetailCacheStats after_prefetch = t.detail().cache_stats();
+  EXPECT_EQ(after_prefetch.misses, static_cast<int64_t>(read.size()));
+  EXPECT_EQ(after_prefetch.tiles, static_cast<int64_t>(read.size()));
+  // Two threads on alternate rows then find every tile made.
+  std::vector<float> h(static_cast<size_t>(g.rows) * g.cols);
+  ParallelFor(g.rows, 2, [&](int r) {
+    for (int c = 0; c < g.cols; ++c) {
+      h[static_cast<size_t>(r) * g.cols + c] =
+          static_cast<float>(t.CalcHeightAt(g.lat_of_row(r), g.lon_of_col(c), spacing));
+    }
+  });
+  EXPECT_EQ(t.detail().cache_stats().misses, after_prefetch.misses);
+  // The same bytes as without the prefetch; a second prefetch makes nothing.
+  const WorldDetailTerrain fresh(cfg);
+  for (int r = 0; r < g.rows; r += 7) {
+    for (int c = 0; c < g.cols; c += 5) {
+      ASSERT_TRUE(SameBits(
+          h[static_cast<size_t>(r) * g.cols + c],
+          static_cast<float>(fresh.CalcHeightAt(g.lat_of_row(r), g.lon_of_col(c), spacing))))
+          << r << " " << c;
+    }
+  }
+  t.PrefetchGrid(g, spacing, 2);
+  EXPECT_EQ(t.detail().cache_stats().misses, after_prefetch.misses);
+
+  // Tiles that would fill more than half the cache are left to be made on demand.
+  WorldDetailConfig small = cfg;
+  small.cache_mb = 1.0;  // four tiles
+  const WorldDetailTerrain capped(small);
+  capped.PrefetchGrid(g, spacing, 2);
+  EXPECT_EQ(capped.detail().cache_stats().misses, 0);
 }
 
 TEST(WorldDetail, ACoarseLevelIsALowPassOfTheFineOne) {
