@@ -20,7 +20,9 @@
 
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -77,17 +79,56 @@ CameraBackendChoice ChooseRenderBackend(const std::string& flag, CameraConfig* c
   return ChooseCameraBackend(*cfg);
 }
 
+// The view of one frame for EmbreeSceneConfig::view_crop: the field of every
+// pixel (the frame's border, 4 pixels out, undistorted), 2 % wider.
+SceneViewCrop CalcFrameView(const CameraConfig& cfg, const Pose& X_MC,
+                            const Eigen::Vector3d& to_sun_M) {
+  const CameraIntrinsics k = CalcIntrinsics(cfg);
+  SceneViewCrop v;
+  v.p_MC_M = X_MC.translation();
+  v.R_MC = X_MC.linear();
+  v.to_sun_M = cfg.shadows ? to_sun_M : Eigen::Vector3d::Zero();
+  v.tan_x_min = v.tan_y_min = std::numeric_limits<double>::infinity();
+  v.tan_x_max = v.tan_y_max = -std::numeric_limits<double>::infinity();
+  const double u0 = -4.0, u1 = k.width + 4.0, v0 = -4.0, v1 = k.height + 4.0;
+  auto add = [&](double u, double w) {
+    const Eigen::Vector2d x = k.distortion.Undistort({(u - k.cx) / k.fx, (w - k.cy) / k.fy});
+    v.tan_x_min = std::min(v.tan_x_min, x.x());
+    v.tan_x_max = std::max(v.tan_x_max, x.x());
+    v.tan_y_min = std::min(v.tan_y_min, x.y());
+    v.tan_y_max = std::max(v.tan_y_max, x.y());
+  };
+  constexpr int kSteps = 64;
+  for (int i = 0; i <= kSteps; ++i) {
+    const double t = static_cast<double>(i) / kSteps;
+    add(u0 + t * (u1 - u0), v0);
+    add(u0 + t * (u1 - u0), v1);
+    add(u0, v0 + t * (v1 - v0));
+    add(u1, v0 + t * (v1 - v0));
+  }
+  const double wx = 0.02 * (v.tan_x_max - v.tan_x_min), wy = 0.02 * (v.tan_y_max - v.tan_y_min);
+  v.tan_x_min -= wx;
+  v.tan_x_max += wx;
+  v.tan_y_min -= wy;
+  v.tan_y_max += wy;
+  return v;
+}
+
 // The renderer of `choice`; `scene` receives the Embree scene of `terrain`
-// (built here, it must outlive the renderer) for the raycast backend. A
-// renderer ConfigError is re-thrown at the camera file's key and line.
+// (built here, it must outlive the renderer) for the raycast backend, cut to
+// `view` when given (one frame). A renderer ConfigError is re-thrown at the
+// camera file's key and line.
 std::unique_ptr<SceneRenderer> MakeRenderer(const CameraConfig& cfg,
                                             const CameraBackendChoice& choice,
                                             const ConfigNode& camera_node,
                                             const TerrainSource& terrain, const LandingFrame& L,
-                                            std::unique_ptr<EmbreeScene>* scene) {
+                                            std::unique_ptr<EmbreeScene>* scene,
+                                            const std::optional<SceneViewCrop>& view = {}) {
   if (choice.backend == CameraBackend::kRayCast) {
-    *scene =
-        std::make_unique<EmbreeScene>(terrain, PlanSceneLayers(terrain, L, {}));  // logs itself
+    EmbreeSceneConfig sc;
+    sc.view_crop = view;
+    *scene = std::make_unique<EmbreeScene>(terrain, PlanSceneLayers(terrain, L, {}),
+                                           sc);  // logs itself
   }
   try {
     return MakeCameraRenderer(cfg, choice, terrain, L, nullptr, scene->get());
@@ -164,7 +205,9 @@ void RenderSingle(const RenderArgs& a) {
     backend =
         MakeCameraRenderer(cfg, choice, *terrain, L, has_albedo ? &albedo : nullptr, scene.get());
   } else {
-    backend = MakeRenderer(cfg, choice, camera_node, *terrain, L, &scene);
+    // One pose: the scene holds what the frame sees and what shadows it.
+    backend = MakeRenderer(cfg, choice, camera_node, *terrain, L, &scene,
+                           CalcFrameView(cfg, X_MC, to_sun_M));
   }
   const Camera camera(cfg, std::move(backend), *terrain, L, choice);
   Rng rng = RngStreams(a.seed, 0).Stream(cfg.name);

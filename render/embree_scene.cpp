@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -350,7 +351,12 @@ std::string EmbreeSceneStats::BriefReport() const {
                 "%.3f s, built in %.3f s; embree %.1f MB, host %.1f MB",
                 layers, tiles, static_cast<long long>(posts), static_cast<long long>(hole_cells),
                 sample_time_s, build_time_s, embree_bytes / 1e6, host_bytes / 1e6);
-  return buf;
+  std::string out = buf;
+  if (cropped_posts > 0) {
+    out +=
+        fmt::format("; {} posts outside the view and its shadow casters left out", cropped_posts);
+  }
+  return out;
 }
 
 struct EmbreeScene::Impl {
@@ -928,6 +934,163 @@ void EmbreeScene::Impl::OccludedRange(std::span<const Ray> rays,
   }
 }
 
+namespace {
+
+// Rows [r0, r1] and columns [c0, c1] of a layer's posts.
+struct PostRect {
+  int r0 = std::numeric_limits<int>::max(), r1 = -1, c0 = std::numeric_limits<int>::max(), c1 = -1;
+};
+
+// The part of each layer a view needs (EmbreeSceneConfig::view_crop): for a
+// layer with a seen block, the rectangle of its seen blocks grown toward the
+// sun by the farthest shadow caster; for one without, the whole layer (it may
+// cast shadows). Empty when nothing is to be cut: no block seen, or the sun
+// so low that a caster may lie anywhere. `height_at(k, r, c)` is the height
+// of post (r, c) of layer k (NaN: none).
+template <class HeightAt>
+std::vector<PostRect> FindViewRects(const SceneViewCrop& v, const std::vector<SceneLayer>& layers,
+                                    const HeightAt& height_at) {
+  constexpr int kBlock = 32;
+  const Ellipsoid& ell = Ellipsoid::Moon();
+  // Each block's lowest and highest height, and all layers'.
+  std::vector<std::vector<std::pair<double, double>>> block_h(layers.size());
+  double h_lo = std::numeric_limits<double>::infinity(), h_hi = -h_lo;
+  for (size_t k = 0; k < layers.size(); ++k) {
+    const GeoGrid& g = layers[k].grid;
+    for (int r0 = 0; r0 + 1 < g.rows; r0 += kBlock) {
+      const int r1 = std::min(r0 + kBlock, g.rows - 1);
+      for (int c0 = 0; c0 + 1 < g.cols; c0 += kBlock) {
+        const int c1 = std::min(c0 + kBlock, g.cols - 1);
+        double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+        for (int r = r0; r <= r1; ++r) {
+          for (int c = c0; c <= c1; ++c) {
+            const double x = height_at(k, r, c);
+            if (!std::isfinite(x)) continue;
+            lo = std::min(lo, x);
+            hi = std::max(hi, x);
+          }
+        }
+        block_h[k].emplace_back(lo, hi);
+        if (hi >= lo) {
+          h_lo = std::min(h_lo, lo);
+          h_hi = std::max(h_hi, hi);
+        }
+      }
+    }
+  }
+  if (!(h_hi >= h_lo)) return {};
+  // The field's four side planes and the plane through the camera, normals
+  // pointing out of the field, in C.
+  const std::array<Eigen::Vector3d, 5> out_normals = {
+      Eigen::Vector3d(1.0, 0.0, -v.tan_x_max).normalized(),
+      Eigen::Vector3d(-1.0, 0.0, v.tan_x_min).normalized(),
+      Eigen::Vector3d(0.0, 1.0, -v.tan_y_max).normalized(),
+      Eigen::Vector3d(0.0, -1.0, v.tan_y_min).normalized(), Eigen::Vector3d(0.0, 0.0, -1.0)};
+  // The farthest horizontal distance from a seen point to a caster: a caster
+  // at distance d toward the sun (elevation el) stands d tan(el) - d^2 / (2 R)
+  // above it (the surface falls away), and at most h_hi - h_lo.
+  const Geodetic gc = ell.CalcGeodetic(v.p_MC_M);
+  const Eigen::Matrix3d R_ME = ell.CalcRotationEnu(gc.lat_rad, gc.lon_rad);
+  double reach_east_pos = 0.0, reach_east_neg = 0.0, reach_north_pos = 0.0, reach_north_neg = 0.0;
+  if (v.to_sun_M.squaredNorm() > 0.0) {
+    const Eigen::Vector3d s = R_ME.transpose() * v.to_sun_M.normalized();
+    if (s.z() <= 0.0) return {};  // the sun below the view's horizon: casters anywhere
+    const double tan_el = s.z() / std::max(std::hypot(s.x(), s.y()), 1e-12);
+    const double disc = tan_el * tan_el - 2.0 * (h_hi - h_lo) / ell.b();
+    if (disc <= 0.0) return {};
+    const double d = ell.b() * (tan_el - std::sqrt(disc));
+    const double e = s.x() / std::hypot(s.x(), s.y()), n = s.y() / std::hypot(s.x(), s.y());
+    // The sun's azimuth changes across a wide scene: 10 % of the reach to
+    // either side.
+    reach_east_pos = std::max(0.0, e) * d + 0.1 * d;
+    reach_east_neg = std::max(0.0, -e) * d + 0.1 * d;
+    reach_north_pos = std::max(0.0, n) * d + 0.1 * d;
+    reach_north_neg = std::max(0.0, -n) * d + 0.1 * d;
+  }
+  std::vector<PostRect> seen(layers.size());
+  bool any = false;
+  for (size_t k = 0; k < layers.size(); ++k) {
+    const GeoGrid& g = layers[k].grid;
+    size_t b = 0;
+    for (int r0 = 0; r0 + 1 < g.rows; r0 += kBlock) {
+      const int r1 = std::min(r0 + kBlock, g.rows - 1);
+      for (int c0 = 0; c0 + 1 < g.cols; c0 += kBlock) {
+        const int c1 = std::min(c0 + kBlock, g.cols - 1);
+        const auto [lo, hi] = block_h[k][b++];
+        if (!(hi >= lo)) continue;
+        std::array<Eigen::Vector3d, 8> q;
+        int i = 0;
+        for (int rr : {r0, r1}) {
+          for (int cc : {c0, c1}) {
+            for (double hh : {lo, hi}) {
+              const Eigen::Vector3d p = ell.CalcCartesian({g.lat_of_row(rr), g.lon_of_col(cc), hh});
+              q[i++] = v.R_MC.transpose() * (p - v.p_MC_M);
+            }
+          }
+        }
+        // The surface bulges between the corners by up to diagonal^2 / (8 R).
+        const double diag = (q[0] - q[7]).norm();
+        const double margin = diag * diag / (8.0 * ell.b()) + 1.0;
+        bool outside = false;
+        for (const Eigen::Vector3d& nrm : out_normals) {
+          bool all = true;
+          for (const Eigen::Vector3d& x : q) all = all && nrm.dot(x) > margin;
+          outside = outside || all;
+        }
+        if (outside) continue;
+        PostRect& s = seen[k];
+        s.r0 = std::min(s.r0, r0);
+        s.r1 = std::max(s.r1, r1);
+        s.c0 = std::min(s.c0, c0);
+        s.c1 = std::max(s.c1, c1);
+        any = true;
+      }
+    }
+  }
+  if (!any) return {};
+  std::vector<PostRect> rects(layers.size());
+  for (size_t k = 0; k < layers.size(); ++k) {
+    const PostRect& s = seen[k];
+    const GeoGrid& g = layers[k].grid;
+    if (s.r1 < 0) {  // nothing of it seen: kept whole
+      rects[k] = {0, g.rows - 1, 0, g.cols - 1};
+      continue;
+    }
+    // Metres per row and (at the rows' poleward edge) per column, on the
+    // smaller radius: never fewer posts than the reach needs.
+    const double m_row = std::abs(g.dlat_rad) * ell.b();
+    const double cos_lat = std::min(std::cos(g.lat_of_row(s.r0)), std::cos(g.lat_of_row(s.r1)));
+    const double m_col = g.dlon_rad * std::max(cos_lat, 1e-6) * ell.b();
+    // Rows run north for dlat > 0; one post more on every side.
+    const double north_rows = reach_north_pos / m_row, south_rows = reach_north_neg / m_row;
+    const int grow_up = static_cast<int>(std::ceil(g.dlat_rad > 0 ? north_rows : south_rows)) + 1;
+    const int grow_down = static_cast<int>(std::ceil(g.dlat_rad > 0 ? south_rows : north_rows)) + 1;
+    const int grow_east = static_cast<int>(std::ceil(reach_east_pos / m_col)) + 1;
+    const int grow_west = static_cast<int>(std::ceil(reach_east_neg / m_col)) + 1;
+    rects[k] = {std::max(0, s.r0 - grow_down), std::min(g.rows - 1, s.r1 + grow_up),
+                std::max(0, s.c0 - grow_west), std::min(g.cols - 1, s.c1 + grow_east)};
+  }
+  return rects;
+}
+
+// Layer `g` cut to `rect` (the same posts).
+GeoGrid CutGrid(const GeoGrid& g, const PostRect& rect) {
+  GeoGrid cut = g;
+  cut.lat0_rad = g.lat_of_row(rect.r0);
+  cut.lon0_rad = g.lon_of_col(rect.c0);
+  cut.rows = rect.r1 - rect.r0 + 1;
+  cut.cols = rect.c1 - rect.c0 + 1;
+  return cut;
+}
+
+int64_t CountPosts(const std::vector<SceneLayer>& layers) {
+  int64_t n = 0;
+  for (const SceneLayer& l : layers) n += static_cast<int64_t>(l.grid.rows) * l.grid.cols;
+  return n;
+}
+
+}  // namespace
+
 EmbreeScene::EmbreeScene(const TerrainSource& terrain, std::vector<SceneLayer> layers,
                          const EmbreeSceneConfig& config)
     : impl_(std::make_unique<Impl>()) {
@@ -946,6 +1109,25 @@ EmbreeScene::EmbreeScene(const TerrainSource& terrain, std::vector<SceneLayer> l
         std::to_string(posts) + " posts exceed max_posts " + std::to_string(config.max_posts));
   }
   const auto t0 = std::chrono::steady_clock::now();
+  const int64_t all_posts = CountPosts(layers);
+  // One layer on the source's own raster posts: the view is found from the
+  // raster's heights and only its posts are sampled.
+  const GeoRaster* raster = terrain.ellipsoidal_raster();
+  const bool raster_layer =
+      raster != nullptr && layers.size() == 1 && layers[0].grid.rows == raster->rows() &&
+      (layers[0].grid.cols == raster->cols() ||
+       (raster->wraps_longitude() && layers[0].grid.cols == raster->cols() + 1)) &&
+      layers[0].grid.lat0_rad == raster->grid().lat0_rad &&
+      layers[0].grid.lon0_rad == raster->grid().lon0_rad &&
+      layers[0].grid.dlat_rad == raster->grid().dlat_rad &&
+      layers[0].grid.dlon_rad == raster->grid().dlon_rad;
+  if (config.view_crop && raster_layer) {
+    const std::vector<PostRect> rects =
+        FindViewRects(*config.view_crop, layers, [&](size_t, int r, int c) {
+          return static_cast<double>(raster->at(r, c % raster->cols()));
+        });
+    if (!rects.empty()) layers[0].grid = CutGrid(layers[0].grid, rects[0]);
+  }
   std::vector<std::vector<double>> heights(layers.size());
   const unsigned nthreads = static_cast<unsigned>(std::min(4, CalcAvailableThreads()));
   for (size_t k = 0; k < layers.size(); ++k) {
@@ -963,6 +1145,26 @@ EmbreeScene::EmbreeScene(const TerrainSource& terrain, std::vector<SceneLayer> l
       }
     });
   }
+  if (config.view_crop && !raster_layer) {
+    const std::vector<PostRect> rects =
+        FindViewRects(*config.view_crop, layers, [&](size_t k, int r, int c) {
+          return heights[k][static_cast<size_t>(r) * layers[k].grid.cols + c];
+        });
+    for (size_t k = 0; k < rects.size(); ++k) {
+      const GeoGrid& g = layers[k].grid;
+      const PostRect& q = rects[k];
+      if (q.r0 == 0 && q.c0 == 0 && q.r1 == g.rows - 1 && q.c1 == g.cols - 1) continue;
+      const GeoGrid cut = CutGrid(g, q);
+      std::vector<double> h(static_cast<size_t>(cut.rows) * cut.cols);
+      for (int r = 0; r < cut.rows; ++r) {
+        std::copy_n(heights[k].begin() + static_cast<std::ptrdiff_t>(q.r0 + r) * g.cols + q.c0,
+                    cut.cols, h.begin() + static_cast<std::ptrdiff_t>(r) * cut.cols);
+      }
+      layers[k].grid = cut;
+      heights[k] = std::move(h);
+    }
+  }
+  impl_->stats.cropped_posts = all_posts - CountPosts(layers);
   impl_->stats.sample_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   impl_->specs = std::move(layers);

@@ -46,6 +46,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -63,6 +64,18 @@ enum class SurfaceModel { kBilinear, kTriangles };
 std::string SurfaceModelToString(SurfaceModel model);
 /// "bilinear" or "triangles"; throws ConfigError (key "surface") otherwise.
 SurfaceModel StringToSurfaceModel(std::string_view name);
+
+/// The view of one camera frame (`trnsim render` of a single pose): what an
+/// EmbreeScene built for it needs to hold.
+struct SceneViewCrop {
+  Eigen::Vector3d p_MC_M = Eigen::Vector3d::Zero();    ///< camera centre
+  Eigen::Matrix3d R_MC = Eigen::Matrix3d::Identity();  ///< camera axes (z the boresight)
+  /// The field: x/z in [tan_x_min, tan_x_max], y/z in [tan_y_min, tan_y_max]
+  /// in C for every ray of the frame.
+  double tan_x_min = -1.0, tan_x_max = 1.0, tan_y_min = -1.0, tan_y_max = 1.0;
+  /// Unit direction to the sun; zero: no shadow rays.
+  Eigen::Vector3d to_sun_M = Eigen::Vector3d::Zero();
+};
 
 struct EmbreeSceneConfig {
   /// RTC_SCENE_FLAG_ROBUST: closes the cracks rays exactly through shared
@@ -87,6 +100,14 @@ struct EmbreeSceneConfig {
   int64_t max_posts = 60'000'000;
   /// Log the build at debug level instead of info (scenes built per frame).
   bool quiet = false;
+  /// When set, each layer is cut, after sampling, to the rectangle of its
+  /// posts that the view can see or that can shadow what it sees (decided on
+  /// blocks of 32 x 32 posts: a block is seen unless its 8 corners, at the
+  /// block's lowest and highest heights, lie outside one side of the field;
+  /// a shadow caster lies toward the sun within (highest - lowest height of
+  /// all layers) / tan(sun elevation) of a seen block). Rays of the view hit
+  /// what they hit in the whole scene; other rays may miss.
+  std::optional<SceneViewCrop> view_crop;
 };
 
 /// Reads the keys above ("surface": bilinear|triangles), validates and Finish()es.
@@ -134,6 +155,7 @@ struct EmbreeSceneStats {
   double build_time_s = 0.0;   ///< Embree geometry + BVH build
   int64_t embree_bytes = 0;    ///< peak memory reported by Embree's memory monitor
   int64_t host_bytes = 0;      ///< our own arrays (heights, tables, float vertices)
+  int64_t cropped_posts = 0;   ///< posts left out by EmbreeSceneConfig::view_crop
   std::string BriefReport() const;
 };
 

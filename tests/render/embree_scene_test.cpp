@@ -9,9 +9,11 @@
 
 #include "core/errors.h"
 #include "core/rng.h"
+#include "env/geo_raster.h"
 #include "env/procedural.h"
 #include "env/terrain_stack.h"
 #include "render/ray_march.h"
+#include "render/scene_renderer.h"
 #include "tests/render/lidar_terrain_doubles.h"
 #include "tests/test_util.h"
 
@@ -421,6 +423,95 @@ TEST(EmbreeScene, TerrainStackLayersFromOrbitToTouchdown) {
   ASSERT_TRUE(a.hit);
   EXPECT_EQ(a.layer, 1);
   EXPECT_NEAR(a.range_m, march.CastRay(ray).range_m, 1e-2);
+}
+
+// A scene cut to one view (EmbreeSceneConfig::view_crop) gives that view's
+// primary and shadow rays what the whole scene gives them, shadows cast from
+// outside the field included.
+TEST(EmbreeScene, ASceneCutToAViewKeepsItsHitsAndItsShadowCasters) {
+  const LandingFrame L(-20 * kDeg, 40 * kDeg);
+  // 2 km at 1 m posts: rolling ground, and a ridge 25 m high 350 m west of the
+  // site, outside a nadir field 300 m up.
+  GeoRaster raster(MakeLocalGrid(L.lat_rad(), L.lon_rad(), 2000.0, 2000.0, 1.0));
+  for (int r = 0; r < raster.rows(); ++r) {
+    for (int c = 0; c < raster.cols(); ++c) {
+      const Eigen::Vector3d p = L.ToL(Ellipsoid::Moon().CalcCartesian(
+          {raster.grid().lat_of_row(r), raster.grid().lon_of_col(c), 0.0}));
+      const double ridge = 25.0 * std::exp(-std::pow((p.x() + 350.0) / 10.0, 2));
+      raster.at(r, c) =
+          static_cast<float>(2.0 * std::sin(p.x() / 37.0) * std::cos(p.y() / 23.0) + ridge);
+    }
+  }
+  const RasterTerrain terrain(std::move(raster), ReferenceSurface::None(), Interpolation::kBilinear,
+                              "ridge");
+  const EmbreeScene whole(terrain, PlanSceneLayers(terrain, L, {}));
+  // The sun 5 deg up in the west: the ridge's shadow reaches ~290 m east of it.
+  const Eigen::Vector3d to_sun_M =
+      L.R_ML() * Eigen::Vector3d(-std::cos(5 * kDeg), 0.0, std::sin(5 * kDeg));
+  const double tan_half = std::tan(15 * kDeg);
+  struct Case {
+    Eigen::Vector3d p_L;
+    double pitch_deg;  // toward the west
+    bool ridge_shadow;
+  };
+  for (const Case& k :
+       {Case{{0.0, 0.0, 300.0}, 0.0, true}, Case{{0.0, 0.0, 300.0}, -40.0, false}}) {
+    SCOPED_TRACE(k.pitch_deg);
+    const Pose X_MC = L.X_ML() * MakeViewPoseInL(k.p_L, 0.0, k.pitch_deg * kDeg, 0.0);
+    SceneViewCrop v;
+    v.p_MC_M = X_MC.translation();
+    v.R_MC = X_MC.linear();
+    v.tan_x_min = v.tan_y_min = -tan_half;
+    v.tan_x_max = v.tan_y_max = tan_half;
+    v.to_sun_M = to_sun_M;
+    EmbreeSceneConfig cfg;
+    cfg.view_crop = v;
+    const EmbreeScene cut(terrain, PlanSceneLayers(terrain, L, {}), cfg);
+    EXPECT_GT(cut.stats().cropped_posts, whole.stats().posts / 2);
+    EXPECT_EQ(cut.stats().posts + cut.stats().cropped_posts, whole.stats().posts);
+
+    std::vector<Ray> rays;
+    constexpr int kSide = 96;
+    for (int i = 0; i < kSide; ++i) {
+      for (int j = 0; j < kSide; ++j) {
+        Ray r;
+        r.origin_M = X_MC.translation();
+        r.dir_M = (X_MC.linear() * Eigen::Vector3d(tan_half * (2.0 * (j + 0.5) / kSide - 1.0),
+                                                   tan_half * (2.0 * (i + 0.5) / kSide - 1.0), 1.0))
+                      .normalized();
+        rays.push_back(r);
+      }
+    }
+    std::vector<RayHit> a(rays.size()), b(rays.size());
+    whole.CastRayBatch(rays, a, NormalDetail::kGeometric);
+    cut.CastRayBatch(rays, b, NormalDetail::kGeometric);
+    std::vector<Ray> shadow;
+    double min_x = std::numeric_limits<double>::infinity();
+    for (size_t i = 0; i < rays.size(); ++i) {
+      ASSERT_TRUE(a[i].hit);
+      ASSERT_TRUE(b[i].hit) << i;
+      ASSERT_NEAR(a[i].range_m, b[i].range_m, 1e-4 * a[i].range_m) << i;
+      min_x = std::min(min_x, L.ToL(a[i].p_MQ_M).x());
+      Ray s;
+      s.origin_M = a[i].p_MQ_M + 0.02 * a[i].normal_M;
+      s.dir_M = to_sun_M;
+      shadow.push_back(s);
+    }
+    EXPECT_GT(min_x, -300.0);  // the ridge is outside the field
+    std::vector<uint8_t> oa(shadow.size()), ob(shadow.size());
+    whole.CalcOccludedBatch(shadow, oa);
+    cut.CalcOccludedBatch(shadow, ob);
+    int shadowed = 0, differ = 0;
+    for (size_t i = 0; i < shadow.size(); ++i) {
+      shadowed += oa[i];
+      differ += oa[i] != ob[i] ? 1 : 0;
+    }
+    EXPECT_LE(differ, 2);
+    if (k.ridge_shadow) {  // the ridge's shadow covers the field's western part
+      EXPECT_GT(shadowed, static_cast<int>(rays.size()) / 20);
+      EXPECT_LT(shadowed, static_cast<int>(rays.size()) * 19 / 20);
+    }
+  }
 }
 
 TEST(EmbreeScene, BadLayersAreConfigErrors) {
