@@ -26,6 +26,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -122,10 +123,28 @@ void LidarSingle(const LidarArgs& a) {
       "lidar: {} ({:.3g} m posts), site ({:.5f}, {:.5f}) deg, sensor {:.1f} m above the "
       "terrain",
       dem->description(), dem->resolution_m(), lat * kRadToDeg, lon * kRadToDeg, h);
-  // A world is drawn at the frame's resolution (apps/cli_util.h).
+  // A world is drawn at the frame's resolution (apps/cli_util.h); a DEM's
+  // scene holds the posts the frame can see (the field widened by the beam's
+  // half divergence, 2 % more; no sun).
+  EmbreeSceneConfig scene_cfg;
+  const double half_field = 0.5 * std::max(cfg.fov_x_rad, cfg.fov_y_rad) + cfg.beam_divergence_rad;
+  if (!world && half_field < 80.0 * kDegToRad) {
+    SceneViewCrop v;
+    v.p_MC_M = X_MS.translation();
+    v.R_MC = X_MS.linear();
+    const double tx = 1.02 * std::tan(0.5 * cfg.fov_x_rad + 0.5 * cfg.beam_divergence_rad);
+    const double ty = 1.02 * std::tan(0.5 * cfg.fov_y_rad + 0.5 * cfg.beam_divergence_rad);
+    v.tan_x_min = -tx;
+    v.tan_x_max = tx;
+    v.tan_y_min = -ty;
+    v.tan_y_max = ty;
+    scene_cfg.view_crop = v;
+  }
   const EmbreeScene scene(
-      *dem, world ? PlanFrameScene(*dem, L, X_LS.translation(), h, 0.5 * cfg.fov_x_rad, cfg.cols)
-                  : PlanSceneLayers(*dem, L, {}));
+      *dem,
+      world ? PlanFrameScene(*dem, L, X_LS.translation(), h, 0.5 * cfg.fov_x_rad, cfg.cols)
+            : PlanSceneLayers(*dem, L, {}),
+      scene_cfg);
   if (scene.stats().hole_cells > 0) {
     spdlog::warn(
         "lidar: the DEM has {} cells with no data; pixels that land there return "
