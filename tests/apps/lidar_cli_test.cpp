@@ -58,6 +58,12 @@ TEST(LidarCli, OfflineFrameOverADemWithAHole) {
   // field of view (~28 m wide there) fills most of the image's centre.
   EXPECT_TRUE(std::isnan(img[64 * 128 + 64]));
   EXPECT_GT(nan, 1000);
+  // The scene holds only the posts the field can see, and the field's
+  // corners still return.
+  EXPECT_NE(r.output.find("posts outside the view and its shadow casters left out"),
+            std::string::npos)
+      << r.output;
+  for (int k : {0, 127, 127 * 128, 128 * 128 - 1}) EXPECT_FALSE(std::isnan(img[k])) << k;
   const PointCloudFile cloud = ReadPcd(out / "cloud_S.pcd");
   EXPECT_EQ(static_cast<int>(cloud.points.size()), 128 * 128 - nan);
   const nlohmann::json j = nlohmann::json::parse(ReadTextFile(out / "frame.json"));
