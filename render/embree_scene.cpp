@@ -986,27 +986,9 @@ std::vector<PostRect> FindViewRects(const SceneViewCrop& v, const std::vector<Sc
       Eigen::Vector3d(-1.0, 0.0, v.tan_x_min).normalized(),
       Eigen::Vector3d(0.0, 1.0, -v.tan_y_max).normalized(),
       Eigen::Vector3d(0.0, -1.0, v.tan_y_min).normalized(), Eigen::Vector3d(0.0, 0.0, -1.0)};
-  // The farthest horizontal distance from a seen point to a caster: a caster
-  // at distance d toward the sun (elevation el) stands d tan(el) - d^2 / (2 R)
-  // above it (the surface falls away), and at most h_hi - h_lo.
-  const Geodetic gc = ell.CalcGeodetic(v.p_MC_M);
-  const Eigen::Matrix3d R_ME = ell.CalcRotationEnu(gc.lat_rad, gc.lon_rad);
-  double reach_east_pos = 0.0, reach_east_neg = 0.0, reach_north_pos = 0.0, reach_north_neg = 0.0;
-  if (v.to_sun_M.squaredNorm() > 0.0) {
-    const Eigen::Vector3d s = R_ME.transpose() * v.to_sun_M.normalized();
-    if (s.z() <= 0.0) return {};  // the sun below the view's horizon: casters anywhere
-    const double tan_el = s.z() / std::max(std::hypot(s.x(), s.y()), 1e-12);
-    const double disc = tan_el * tan_el - 2.0 * (h_hi - h_lo) / ell.b();
-    if (disc <= 0.0) return {};
-    const double d = ell.b() * (tan_el - std::sqrt(disc));
-    const double e = s.x() / std::hypot(s.x(), s.y()), n = s.y() / std::hypot(s.x(), s.y());
-    // The sun's azimuth changes across a wide scene: 10 % of the reach to
-    // either side.
-    reach_east_pos = std::max(0.0, e) * d + 0.1 * d;
-    reach_east_neg = std::max(0.0, -e) * d + 0.1 * d;
-    reach_north_pos = std::max(0.0, n) * d + 0.1 * d;
-    reach_north_neg = std::max(0.0, -n) * d + 0.1 * d;
-  }
+  const bool sun = v.to_sun_M.squaredNorm() > 0.0;
+  const Eigen::Vector3d to_sun = sun ? v.to_sun_M.normalized() : Eigen::Vector3d::Zero();
+  double min_sun_el = kPi / 2;
   std::vector<PostRect> seen(layers.size());
   bool any = false;
   for (size_t k = 0; k < layers.size(); ++k) {
@@ -1038,6 +1020,14 @@ std::vector<PostRect> FindViewRects(const SceneViewCrop& v, const std::vector<Sc
           outside = outside || all;
         }
         if (outside) continue;
+        // The sun's lowest elevation over the seen blocks (at a corner,
+        // less the block's angular size).
+        if (sun) {
+          const Eigen::Vector3d up =
+              ell.CalcNormal(g.lat_of_row(0.5 * (r0 + r1)), g.lon_of_col(0.5 * (c0 + c1)));
+          min_sun_el = std::min(min_sun_el,
+                                std::asin(std::clamp(up.dot(to_sun), -1.0, 1.0)) - diag / ell.b());
+        }
         PostRect& s = seen[k];
         s.r0 = std::min(s.r0, r0);
         s.r1 = std::max(s.r1, r1);
@@ -1048,6 +1038,26 @@ std::vector<PostRect> FindViewRects(const SceneViewCrop& v, const std::vector<Sc
     }
   }
   if (!any) return {};
+  // The farthest horizontal distance d from a seen point to a shadow caster:
+  // the shadow ray stands d tan(el) + d^2 / (2 R) above the surface there
+  // (the surface falls away from the tangent plane), and a caster at most
+  // h_hi - h_lo above the seen point. Toward the sun's azimuth at the
+  // camera's nadir, with 10 % of d to either side for its change over the
+  // scene.
+  double reach_east_pos = 0.0, reach_east_neg = 0.0, reach_north_pos = 0.0, reach_north_neg = 0.0;
+  if (sun) {
+    if (!(min_sun_el > 1e-3)) return {};  // a sun on the horizon: casters anywhere
+    const double t = std::tan(min_sun_el), R = ell.b();
+    const double d = R * (std::sqrt(t * t + 2.0 * (h_hi - h_lo) / R) - t);
+    const Geodetic gc = ell.CalcGeodetic(v.p_MC_M);
+    const Eigen::Vector3d s = ell.CalcRotationEnu(gc.lat_rad, gc.lon_rad).transpose() * to_sun;
+    const double hs = std::hypot(s.x(), s.y());
+    const double e = hs > 0.0 ? s.x() / hs : 0.0, n = hs > 0.0 ? s.y() / hs : 0.0;
+    reach_east_pos = std::max(0.0, e) * d + 0.1 * d;
+    reach_east_neg = std::max(0.0, -e) * d + 0.1 * d;
+    reach_north_pos = std::max(0.0, n) * d + 0.1 * d;
+    reach_north_neg = std::max(0.0, -n) * d + 0.1 * d;
+  }
   std::vector<PostRect> rects(layers.size());
   for (size_t k = 0; k < layers.size(); ++k) {
     const PostRect& s = seen[k];

@@ -104,9 +104,11 @@ struct EmbreeSceneConfig {
   /// posts that the view can see or that can shadow what it sees (decided on
   /// blocks of 32 x 32 posts: a block is seen unless its 8 corners, at the
   /// block's lowest and highest heights, lie outside one side of the field;
-  /// a shadow caster lies toward the sun within (highest - lowest height of
-  /// all layers) / tan(sun elevation) of a seen block). Rays of the view hit
-  /// what they hit in the whole scene; other rays may miss.
+  /// a shadow caster lies toward the sun within the distance d where the
+  /// shadow ray, d tan(el) + d^2 / (2 R) above the surface, passes the highest
+  /// height of all layers from the lowest, el the sun's lowest elevation over
+  /// the seen blocks). Rays of the view hit what they hit in the whole scene;
+  /// other rays may miss.
   std::optional<SceneViewCrop> view_crop;
 };
 
