@@ -450,8 +450,14 @@ void EmbreeScene::Impl::Build(std::vector<std::vector<double>> heights) {
                                  (L.rows * 3 + L.cols * 2) * sizeof(double));
   }
 
-  // Scene origin: centre of the finest layer, on its surface.
-  {
+  // Scene origin: the ground below the camera for a scene cut to one view
+  // (float vertices are finest about the origin, and a cut global layer's
+  // centre can lie on the far side of the Moon), else the centre of the
+  // finest layer, on its surface.
+  if (config.view_crop) {
+    const Geodetic g = ell.CalcGeodetic(config.view_crop->p_MC_M);
+    p_MG_M = ell.CalcCartesian({g.lat_rad, g.lon_rad, 0.0});
+  } else {
     const Layer& F = layers.back();
     const int r = F.rows / 2, c = F.cols / 2;
     double h = F.h[F.idx(r, c)];

@@ -108,7 +108,8 @@ struct EmbreeSceneConfig {
   /// shadow ray, d tan(el) + d^2 / (2 R) above the surface, passes the highest
   /// height of all layers from the lowest, el the sun's lowest elevation over
   /// the seen blocks). Rays of the view hit what they hit in the whole scene;
-  /// other rays may miss.
+  /// other rays may miss. The scene's origin is then the ground below the
+  /// camera.
   std::optional<SceneViewCrop> view_crop;
 };
 
