@@ -127,13 +127,13 @@ void LidarSingle(const LidarArgs& a) {
   // scene holds the posts the frame can see (the field widened by the beam's
   // half divergence, 2 % more; no sun).
   EmbreeSceneConfig scene_cfg;
-  const double half_field = 0.5 * std::max(cfg.fov_x_rad, cfg.fov_y_rad) + cfg.beam_divergence_rad;
-  if (!world && half_field < 80.0 * kDegToRad) {
+  const double half_x = 0.5 * (cfg.fov_x_rad + cfg.beam_divergence_rad);
+  const double half_y = 0.5 * (cfg.fov_y_rad + cfg.beam_divergence_rad);
+  if (!world && std::max(half_x, half_y) < 80.0 * kDegToRad) {
     SceneViewCrop v;
     v.p_MC_M = X_MS.translation();
     v.R_MC = X_MS.linear();
-    const double tx = 1.02 * std::tan(0.5 * cfg.fov_x_rad + 0.5 * cfg.beam_divergence_rad);
-    const double ty = 1.02 * std::tan(0.5 * cfg.fov_y_rad + 0.5 * cfg.beam_divergence_rad);
+    const double tx = 1.02 * std::tan(half_x), ty = 1.02 * std::tan(half_y);
     v.tan_x_min = -tx;
     v.tan_x_max = tx;
     v.tan_y_min = -ty;

@@ -958,9 +958,20 @@ std::vector<PostRect> FindViewRects(const SceneViewCrop& v, const std::vector<Sc
                                     const HeightAt& height_at) {
   constexpr int kBlock = 32;
   const Ellipsoid& ell = Ellipsoid::Moon();
-  // Each block's lowest and highest height, and all layers'.
-  std::vector<std::vector<std::pair<double, double>>> block_h(layers.size());
+  // The field's four side planes and the plane through the camera, normals
+  // pointing out of the field, in C.
+  const std::array<Eigen::Vector3d, 5> out_normals = {
+      Eigen::Vector3d(1.0, 0.0, -v.tan_x_max).normalized(),
+      Eigen::Vector3d(-1.0, 0.0, v.tan_x_min).normalized(),
+      Eigen::Vector3d(0.0, 1.0, -v.tan_y_max).normalized(),
+      Eigen::Vector3d(0.0, -1.0, v.tan_y_min).normalized(), Eigen::Vector3d(0.0, 0.0, -1.0)};
+  const bool sun = v.to_sun_M.squaredNorm() > 0.0;
+  const Eigen::Vector3d to_sun = sun ? v.to_sun_M.normalized() : Eigen::Vector3d::Zero();
+  double min_sun_el = kPi / 2;
+  // All layers' lowest and highest height (seen or not: a caster may be unseen).
   double h_lo = std::numeric_limits<double>::infinity(), h_hi = -h_lo;
+  std::vector<PostRect> seen(layers.size());
+  bool any = false;
   for (size_t k = 0; k < layers.size(); ++k) {
     const GeoGrid& g = layers[k].grid;
     for (int r0 = 0; r0 + 1 < g.rows; r0 += kBlock) {
@@ -976,36 +987,9 @@ std::vector<PostRect> FindViewRects(const SceneViewCrop& v, const std::vector<Sc
             hi = std::max(hi, x);
           }
         }
-        block_h[k].emplace_back(lo, hi);
-        if (hi >= lo) {
-          h_lo = std::min(h_lo, lo);
-          h_hi = std::max(h_hi, hi);
-        }
-      }
-    }
-  }
-  if (!(h_hi >= h_lo)) return {};
-  // The field's four side planes and the plane through the camera, normals
-  // pointing out of the field, in C.
-  const std::array<Eigen::Vector3d, 5> out_normals = {
-      Eigen::Vector3d(1.0, 0.0, -v.tan_x_max).normalized(),
-      Eigen::Vector3d(-1.0, 0.0, v.tan_x_min).normalized(),
-      Eigen::Vector3d(0.0, 1.0, -v.tan_y_max).normalized(),
-      Eigen::Vector3d(0.0, -1.0, v.tan_y_min).normalized(), Eigen::Vector3d(0.0, 0.0, -1.0)};
-  const bool sun = v.to_sun_M.squaredNorm() > 0.0;
-  const Eigen::Vector3d to_sun = sun ? v.to_sun_M.normalized() : Eigen::Vector3d::Zero();
-  double min_sun_el = kPi / 2;
-  std::vector<PostRect> seen(layers.size());
-  bool any = false;
-  for (size_t k = 0; k < layers.size(); ++k) {
-    const GeoGrid& g = layers[k].grid;
-    size_t b = 0;
-    for (int r0 = 0; r0 + 1 < g.rows; r0 += kBlock) {
-      const int r1 = std::min(r0 + kBlock, g.rows - 1);
-      for (int c0 = 0; c0 + 1 < g.cols; c0 += kBlock) {
-        const int c1 = std::min(c0 + kBlock, g.cols - 1);
-        const auto [lo, hi] = block_h[k][b++];
         if (!(hi >= lo)) continue;
+        h_lo = std::min(h_lo, lo);
+        h_hi = std::max(h_hi, hi);
         std::array<Eigen::Vector3d, 8> q;
         int i = 0;
         for (int rr : {r0, r1}) {
@@ -1026,8 +1010,8 @@ std::vector<PostRect> FindViewRects(const SceneViewCrop& v, const std::vector<Sc
           outside = outside || all;
         }
         if (outside) continue;
-        // The sun's lowest elevation over the seen blocks (at a corner,
-        // less the block's angular size).
+        // The sun's lowest elevation over the seen blocks (at the block's
+        // centre, less its angular size).
         if (sun) {
           const Eigen::Vector3d up =
               ell.CalcNormal(g.lat_of_row(0.5 * (r0 + r1)), g.lon_of_col(0.5 * (c0 + c1)));
@@ -1099,12 +1083,6 @@ GeoGrid CutGrid(const GeoGrid& g, const PostRect& rect) {
   return cut;
 }
 
-int64_t CountPosts(const std::vector<SceneLayer>& layers) {
-  int64_t n = 0;
-  for (const SceneLayer& l : layers) n += static_cast<int64_t>(l.grid.rows) * l.grid.cols;
-  return n;
-}
-
 }  // namespace
 
 EmbreeScene::EmbreeScene(const TerrainSource& terrain, std::vector<SceneLayer> layers,
@@ -1125,7 +1103,6 @@ EmbreeScene::EmbreeScene(const TerrainSource& terrain, std::vector<SceneLayer> l
         std::to_string(posts) + " posts exceed max_posts " + std::to_string(config.max_posts));
   }
   const auto t0 = std::chrono::steady_clock::now();
-  const int64_t all_posts = CountPosts(layers);
   // One layer on the source's own raster posts: the view is found from the
   // raster's heights and only its posts are sampled.
   const GeoRaster* raster = terrain.ellipsoidal_raster();
@@ -1180,7 +1157,9 @@ EmbreeScene::EmbreeScene(const TerrainSource& terrain, std::vector<SceneLayer> l
       heights[k] = std::move(h);
     }
   }
-  impl_->stats.cropped_posts = all_posts - CountPosts(layers);
+  int64_t kept = 0;
+  for (const SceneLayer& l : layers) kept += static_cast<int64_t>(l.grid.rows) * l.grid.cols;
+  impl_->stats.cropped_posts = posts - kept;
   impl_->stats.sample_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   impl_->specs = std::move(layers);

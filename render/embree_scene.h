@@ -100,7 +100,8 @@ struct EmbreeSceneConfig {
   int64_t max_posts = 60'000'000;
   /// Log the build at debug level instead of info (scenes built per frame).
   bool quiet = false;
-  /// When set, each layer is cut, after sampling, to the rectangle of its
+  /// When set, each layer is cut (before sampling for a DEM on its own
+  /// raster's posts, found from the raster's heights; else after) to the rectangle of its
   /// posts that the view can see or that can shadow what it sees (decided on
   /// blocks of 32 x 32 posts: a block is seen unless its 8 corners, at the
   /// block's lowest and highest heights, lie outside one side of the field;

@@ -24,9 +24,9 @@
 // from the prior than prior_sigma_count * prior_sigma_m (horizontal) allows.
 // With registration.reject_outside_prior false the last (and the
 // registration's centre check against the prior) only flags the fix,
-// outside_prior: a navigation
-// filter then judges it against its own covariance, and one whose estimate
-// has drifted beyond its claimed uncertainty can still be given the truth.
+// outside_prior: a navigation filter then judges it against its own
+// covariance, and one whose estimate has drifted beyond its claimed
+// uncertainty can still be given the truth.
 //
 // Rotation convention: core/frames.h (R_AB maps B-coordinates to A).
 
