@@ -27,7 +27,9 @@ ResampledTerrain::ResampledTerrain(const TerrainSource& truth, double site_lat_r
 double ResampledTerrain::CalcPostHeight(int64_t i, int64_t j) const {
   const double lat = std::clamp(lat0_ + static_cast<double>(i) * dlat_, -kPi / 2, kPi / 2);
   const double lon = lon0_ + static_cast<double>(j) * dlon_;
-  double h = truth_.CalcHeight(lat, lon) + bias_m_;
+  // What posts spacing_m apart can hold: over detail at every scale the map
+  // is the surface's low-pass, not point samples of its finest rocks.
+  double h = truth_.CalcHeightAt(lat, lon, spacing_m_) + bias_m_;
   if (noise_sigma_m_ > 0) {
     // Per-post noise from a generator keyed by (key, i, j).
     const uint64_t key = noise_key_ ^ (static_cast<uint64_t>(i) * 0x9E3779B97F4A7C15ull) ^

@@ -4,14 +4,16 @@
 // terrain itself. Either a DEM given in the scenario, or, by default, the
 // truth terrain resampled on a coarser grid with its own error model:
 //
-//   h_map(post i, j) = h_truth(lat_i, lon_j) + b + n_ij,
+//   h_map(post i, j) = h_truth(lat_i, lon_j; spacing) + b + n_ij,
 //   b ~ N(0, bias_sigma_m) once per run,  n_ij ~ N(0, noise_sigma_m) per post,
 //
-// bilinear between the posts. The grid is a geodetic lat/lon grid with a post
-// on the site and spacing_m there (latitude step spacing_m / R, longitude step
-// spacing_m / (R cos lat_site)); the posts are evaluated on demand (no raster
-// is held), the per-post noise is a hash of (seed, i, j), so any query in any
-// order gives the same height.
+// bilinear between the posts, with h_truth(; spacing) the truth at the level
+// of detail of the map's posts (TerrainSource::CalcHeightAt: over procedural
+// detail, the features finer than the posts are left out). The grid is a
+// geodetic lat/lon grid with a post on the site and spacing_m there
+// (latitude step spacing_m / R, longitude step spacing_m / (R cos lat_site));
+// the posts are evaluated on demand (no raster is held), the per-post noise
+// is a hash of (seed, i, j), so any query in any order gives the same height.
 //
 // Scenario block:
 //   onboard_map:

@@ -152,8 +152,12 @@ uint64_t CellKey(uint64_t seed, uint64_t kind, int k, int64_t ix, int64_t iy) {
 
 enum : uint64_t { kCraterKind = 1, kRockKind = 2, kRoughnessKind = 3 };
 
+// C2 smootherstep on [0, 1]. Below t = 1e-9 it is 0: a class at its cut-off
+// spacing up to rounding (D / s = 1.5 + 1e-16) has weight 0, not 1e-47, so
+// its level holds no feature.
 inline double Smoother(double t) {
-  t = std::clamp(t, 0.0, 1.0);
+  if (t <= 1e-9) return 0.0;
+  t = std::min(t, 1.0);
   return t * t * t * (10.0 + t * (-15.0 + 6.0 * t));
 }
 
@@ -224,6 +228,9 @@ struct WorldDetail::Impl {
   mutable std::list<TileKey> lru;  // most recent first
   mutable DetailCacheStats stats;
   size_t max_tiles = 1;
+  // Levels from this one up hold no feature: their tiles are zero_tile.
+  int first_empty_level = 0;
+  TilePtr zero_tile;
 };
 
 namespace {
@@ -347,8 +354,31 @@ WorldDetail::WorldDetail(const WorldDetailConfig& config)
     const double scale = gc.rms_m / (CalcGradientNoiseRms() * std::sqrt(sum_a2));
     for (auto& o : m.octaves) o.amp *= scale;
   }
-  spdlog::debug("terrain detail: {} crater classes, {} rock classes, {} fBm octaves, finest {} m",
-                m.craters.size(), m.rocks.size(), m.octaves.size(), f);
+  // The first level at which every class and octave has weight 0 (weights
+  // fall with the spacing): its tiles and those of every coarser level are
+  // zero, and are neither made nor cached.
+  auto any_weight = [&](double sl) {
+    for (const auto& c : m.craters) {
+      if (c.Weight(sl) > 0.0) return true;
+    }
+    for (const auto& c : m.rocks) {
+      if (c.Weight(sl) > 0.0) return true;
+    }
+    for (const auto& o : m.octaves) {
+      if (o.Weight(sl) > 0.0) return true;
+    }
+    return false;
+  };
+  m.first_empty_level = 0;
+  while (m.first_empty_level < kMaxLevel && any_weight(LevelSpacing(m.first_empty_level))) {
+    ++m.first_empty_level;
+  }
+  m.zero_tile = std::make_shared<const std::vector<float>>((kTile + 1) * (kTile + 1), 0.0f);
+  spdlog::debug(
+      "terrain detail: {} crater classes, {} rock classes, {} fBm octaves, finest {} m, "
+      "zero from level {} ({} m posts)",
+      m.craters.size(), m.rocks.size(), m.octaves.size(), f, m.first_empty_level,
+      LevelSpacing(m.first_empty_level));
 }
 
 WorldDetail::~WorldDetail() {
@@ -546,14 +576,17 @@ double WorldDetail::CalcExact(double x, double y, double s) const {
 
 int WorldDetail::LevelFor(double s) const {
   if (!(s > cfg_.finest_m)) return 0;
-  return std::min(40, static_cast<int>(std::floor(std::log2(s / cfg_.finest_m) + 1e-9)));
+  return std::min(kMaxLevel, static_cast<int>(std::floor(std::log2(s / cfg_.finest_m) + 1e-9)));
 }
+
+bool WorldDetail::IsEmptyLevel(int level) const { return level >= impl_->first_empty_level; }
 
 double WorldDetail::LevelSpacing(int level) const { return std::ldexp(cfg_.finest_m, level); }
 
 std::shared_ptr<const std::vector<float>> WorldDetail::Tile(int level, int64_t ti,
                                                             int64_t tj) const {
   Impl& m = *impl_;
+  if (level >= m.first_empty_level) return m.zero_tile;
   const TileKey key{level, ti, tj};
   {
     const std::lock_guard lock(m.mutex);
@@ -586,6 +619,7 @@ std::shared_ptr<const std::vector<float>> WorldDetail::Tile(int level, int64_t t
 int WorldDetail::PrefetchTiles(int level, const std::vector<std::pair<int64_t, int64_t>>& tiles,
                                int threads) const {
   Impl& m = *impl_;
+  if (level >= m.first_empty_level) return 0;
   std::vector<std::pair<int64_t, int64_t>> missing;
   {
     const std::lock_guard lock(m.mutex);
@@ -601,6 +635,7 @@ int WorldDetail::PrefetchTiles(int level, const std::vector<std::pair<int64_t, i
 
 double WorldDetail::CalcCached(double x, double y, double s) const {
   const int level = LevelFor(s);
+  if (level >= impl_->first_empty_level) return 0.0;  // what the level's tile holds
   const double sl = LevelSpacing(level);
   const double gx = x / sl, gy = y / sl;
   const double fx0 = std::floor(gx), fy0 = std::floor(gy);
@@ -843,6 +878,7 @@ double WorldDetailTerrain::CalcHeightAt(double lat, double lon, double spacing_m
 void WorldDetailTerrain::PrefetchGrid(const GeoGrid& g, double spacing_m, int threads) const {
   if (g.rows < 1 || g.cols < 1) return;
   const int level = detail_.LevelFor(spacing_m);
+  if (detail_.IsEmptyLevel(level)) return;
   const double sl = detail_.LevelSpacing(level);
   constexpr int kStride = 32;
   std::vector<std::pair<int64_t, int64_t>> tiles;

@@ -45,6 +45,8 @@
 // (ti kTile, tj kTile) on (one post shared with each neighbour). A request at
 // spacing s reads level floor(log2(s / finest_m)) bilinearly. Tiles are kept
 // in a cache capped in megabytes; hits, misses and evictions are counted.
+// Levels coarse enough that every class has weight 0 hold zeros: their tiles
+// are one shared zero tile, never made nor counted.
 
 #include <Eigen/Core>
 
@@ -137,6 +139,7 @@ struct DetailCacheStats {
 class WorldDetail {
  public:
   static constexpr int kTile = 256;  // cells per tile side
+  static constexpr int kMaxLevel = 40;
 
   explicit WorldDetail(const WorldDetailConfig& config);
   ~WorldDetail();
@@ -164,6 +167,9 @@ class WorldDetail {
   /// Level whose posts serve spacing s, and its post spacing.
   int LevelFor(double spacing_m) const;
   double LevelSpacing(int level) const;
+  /// Whether every class and octave has weight 0 at the level's posts (and so
+  /// at every coarser level): its tiles are zero, shared, and never made.
+  bool IsEmptyLevel(int level) const;
   /// Posts of tile (level, ti, tj): (kTile + 1)^2 floats, row-major from the south-west.
   std::shared_ptr<const std::vector<float>> Tile(int level, int64_t ti, int64_t tj) const;
 

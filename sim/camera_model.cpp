@@ -113,6 +113,7 @@ class CameraModel final : public ScheduledModel {
   }
 
   long samples() const override { return frames_taken_; }
+  bool draws_frames() const override { return true; }
 
  private:
   void EnsureCamera(const TerrainSource& terrain, const RayCaster* caster, const Geodetic& g,

@@ -264,7 +264,8 @@ class Flight {
     e.t_s = t_;
     const Geodetic g = Ellipsoid::Moon().CalcGeodetic(y_.head<3>());
     e.altitude_m = g.alt_m;
-    e.height_m = g.alt_m - terrain_.CalcHeight(g.lat_rad, g.lon_rad);
+    // Over detail at every scale, at the level of detail of the height itself.
+    e.height_m = terrain_.CalcHeightAboveTerrain(y_.head<3>());
     e.speed_mps = y_.segment<3>(3).norm();
     e.mass_kg = y_[6];
     e.dv_mps = y_[7];

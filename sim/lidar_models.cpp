@@ -142,6 +142,7 @@ class FlashLidarModel final : public ScheduledModel {
                  (out_dir_ / output_dir_).string());
   }
   long samples() const override { return frames_; }
+  bool draws_frames() const override { return true; }
 
  private:
   std::string name_;

@@ -353,8 +353,26 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
   // and the beams (altimeters, velocimeters) march the full surface, its
   // levels of detail following the height above it.
   const bool world_detail = terrain->has_levels_of_detail();
+
+  // --- sensors (built before the scene and the targeting: a bad sensor fails at once) ---
+  std::vector<std::unique_ptr<ScheduledModel>> models;
+  if (sc.sensors) {
+    ModelBuildContext ctx;
+    ctx.streams = &streams;
+    ctx.out_dir = out_dir;
+    models = MakeDefaultModelRegistry().MakeModels(*sc.sensors, ctx);
+  }
+  std::vector<ScheduledModel*> model_ptrs;
+  bool draws_frames = false;
+  for (auto& m : models) {
+    model_ptrs.push_back(m.get());
+    draws_frames = draws_frames || m->draws_frames();
+  }
+
+  // Over a world, a run whose sensors are all beams needs no Embree scene.
+  std::optional<EmbreeScene> scene;
   std::vector<LocalLayerSpec> world_local;
-  if (world_detail) {
+  if (world_detail && draws_frames) {
     // Around the site, 2000 posts over up to 30 km (short of a pole): the
     // near field the frames' outer rings hand their rays to (long shadows at
     // low sun) stays close to the fine surface.
@@ -362,9 +380,11 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
         std::min(15000.0, 0.95 * (0.5 * kPi - std::abs(sc.site_lat_rad)) * Ellipsoid::Moon().a());
     world_local.push_back({half, 2.0 * half / 1998.0});
   }
-  const EmbreeScene ray_caster(
-      *terrain, PlanSceneLayers(*terrain, L, world_local, 0.25,
-                                world_detail ? kWorldSceneMaxPostsPerLayer : 16'000'000));
+  if (!world_detail || draws_frames) {
+    scene.emplace(*terrain,
+                  PlanSceneLayers(*terrain, L, world_local, 0.25,
+                                  world_detail ? kWorldSceneMaxPostsPerLayer : 16'000'000));
+  }
   std::optional<TerrainRayMarcher> beam_caster;
   if (world_detail) {
     RayMarchConfig rc;
@@ -379,8 +399,8 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
   world.gravity = gravity.get();
   world.terrain = terrain.get();
   world.onboard_map = onboard_map.get();
-  world.ray_caster = beam_caster ? static_cast<const RayCaster*>(&*beam_caster) : &ray_caster;
-  world.frame_scene = world_detail ? &ray_caster : nullptr;
+  world.ray_caster = beam_caster ? static_cast<const RayCaster*>(&*beam_caster) : &*scene;
+  world.frame_scene = world_detail && scene ? &*scene : nullptr;
   world.landing_frame = &L;
   world.site_height_m = map_site_h;
   world.vehicle = &sc.vehicle;
@@ -394,17 +414,6 @@ RunSummary RunScenario(const ScenarioConfig& sc, const std::filesystem::path& ou
   js["site"] = {{"lat_deg", sc.site_lat_rad * kRadToDeg},
                 {"lon_deg", sc.site_lon_rad * kRadToDeg},
                 {"terrain_height_m", site_h}};
-
-  // --- sensors (built before targeting, so that a bad sensor fails at once) ---
-  std::vector<std::unique_ptr<ScheduledModel>> models;
-  if (sc.sensors) {
-    ModelBuildContext ctx;
-    ctx.streams = &streams;
-    ctx.out_dir = out_dir;
-    models = MakeDefaultModelRegistry().MakeModels(*sc.sensors, ctx);
-  }
-  std::vector<ScheduledModel*> model_ptrs;
-  for (auto& m : models) model_ptrs.push_back(m.get());
 
   // --- targeting ---
   const auto t_target = Clock::now();

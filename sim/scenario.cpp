@@ -34,6 +34,16 @@ terrain:
         resolution_m: 30
         seed: 20261212
         roughness: {rms_m: 2.0, reference_scale_m: 2000}
+      interpolation: bicubic
+    - detail:
+        center_m: [-250000, 0]
+        size_m: [520000, 40000]
+        finest_m: 0.1
+        seed: 20261216
+        craters: {d_max_m: 120}
+        rocks: {k: 0.02, d_max_m: 2.0}
+        roughness: {rms_m: 0.15, reference_scale_m: 60, hurst: 0.8}
+        cache_mb: 512
 orbit: {altitude_m: 100000, initial_phase_deg: 240}
 deorbit: {burn: impulsive, delta_v_mps: 18}
 pdi: {altitude_m: 19300}

@@ -103,6 +103,10 @@ class ScheduledModel {
   virtual void Finish() = 0;
   /// Number of samples taken (for logs and tests).
   virtual long samples() const = 0;
+  /// Whether the model casts frames (camera, flash LIDAR, TRN camera) rather
+  /// than beams: over a world with procedural detail only such models need
+  /// the run's Embree scene (ModelContext::frame_scene).
+  virtual bool draws_frames() const { return false; }
 };
 
 /// Everything a factory may need to build a model.

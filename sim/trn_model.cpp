@@ -184,6 +184,7 @@ class TrnModel final : public ScheduledModel {
   }
 
   long samples() const override { return frames_; }
+  bool draws_frames() const override { return true; }
 
  private:
   static trn::PinholeCamera ToPinhole(const CameraIntrinsics& K) {

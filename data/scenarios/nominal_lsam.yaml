@@ -8,6 +8,10 @@ nav: {mode: perfect}
 vehicle: ../vehicles/lsam.yaml
 site: {lat_deg: 0.0, lon_deg: 23.5}
 gravity: {model: builtin}
+# The world of data/terrain/world_nominal.yaml: the 24 km procedural layer at
+# 30 m posts and procedural detail (env/world_detail.h) over the ground track
+# from before PDI to 10 km past the site, +-20 km cross-range, down to 10 cm
+# posts.
 terrain:
   base: ellipsoid
   layers:
@@ -16,6 +20,16 @@ terrain:
         resolution_m: 30
         seed: 20261212
         roughness: {rms_m: 2.0, reference_scale_m: 2000}
+      interpolation: bicubic
+    - detail:
+        center_m: [-250000, 0]
+        size_m: [520000, 40000]
+        finest_m: 0.1
+        seed: 20261216
+        craters: {d_max_m: 120}
+        rocks: {k: 0.02, d_max_m: 2.0}
+        roughness: {rms_m: 0.15, reference_scale_m: 60, hurst: 0.8}
+        cache_mb: 512
 orbit: {altitude_m: 100000, initial_phase_deg: 240}
 deorbit: {burn: impulsive, delta_v_mps: 18}
 pdi: {altitude_m: 19300}

@@ -1,7 +1,9 @@
 # Nominal LSAM descent with hazard detection and avoidance in the loop: the
-# target lies in a boulder field (a 200 m square procedural layer at 0.1 m
-# posts around the site: Golombek-Rapp rocks k = 0.1 and equilibrium craters
-# from 0.5 m). In the approach, below 600 m above the site, the hazard LIDAR
+# target lies in a boulder field over the world of
+# data/terrain/world_nominal.yaml: a 200 m square procedural layer at 0.1 m
+# posts around the site adds Golombek-Rapp rocks (k = 0.08 over the world's
+# 0.02) to the world's craters from 0.3 m, rocks and fBm. In the approach,
+# below 600 m above the site, the hazard LIDAR
 # (data/sensors/hazard_lidar.yaml) steps its gimbal over a 3 x 3 scan around
 # the target, the flight software maps the hazards from the nine frames
 # placed with its navigation estimate (sim/hda_model.h) and diverts to the
@@ -23,13 +25,23 @@ terrain:
         resolution_m: 30
         seed: 20261212
         roughness: {rms_m: 2.0, reference_scale_m: 2000}
-    - procedural:
+      interpolation: bicubic
+    - detail:                    # the world of data/terrain/world_nominal.yaml
+        center_m: [-250000, 0]
+        size_m: [520000, 40000]
+        finest_m: 0.1
+        seed: 20261216
+        craters: {d_max_m: 120}
+        rocks: {k: 0.02, d_max_m: 2.0}
+        roughness: {rms_m: 0.15, reference_scale_m: 60, hurst: 0.8}
+        cache_mb: 512
+    - procedural:                # the boulder field: rocks in excess of the world's
         size_m: [200, 200]
         resolution_m: 0.1
         seed: 7
-        craters: {d_min_m: 0.5, d_max_m: 30}
-        rocks: {k: 0.1, d_min_m: 0.2, d_max_m: 3.0}
-        roughness: {rms_m: 0.1, reference_scale_m: 50}
+        craters: {enabled: false}          # the world's craters (0.3-120 m) are there
+        rocks: {k: 0.08, d_min_m: 0.2, d_max_m: 3.0}   # over the world's k = 0.02
+        roughness: {enabled: false}
       blend_margin_m: 10
 orbit: {altitude_m: 100000, initial_phase_deg: 240}
 deorbit: {burn: impulsive, delta_v_mps: 18}

@@ -6,10 +6,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <set>
 #include <thread>
+#include <vector>
 
 #include "core/config.h"
 #include "core/errors.h"
@@ -173,6 +175,39 @@ TEST(WorldDetail, TheCacheServesTheTilesPostsAndEvictsUnderItsCap) {
   EXPECT_EQ(w.LevelFor(0.25), 0);
   EXPECT_EQ(w.LevelFor(0.6), 1);
   EXPECT_EQ(w.LevelFor(1.0), 2);
+}
+
+TEST(WorldDetail, LevelsCoarserThanEveryClassAreZeroAndNeverMade) {
+  const WorldDetailConfig cfg = SmallConfig();  // craters < 64 m, fBm from 64 m, rocks < 2 m
+  const WorldDetail w(cfg);
+  // The coarsest crater class is [48, 64) m (weight 0 from s = 48 / 1.5 =
+  // 32 m) and the longest octave 64 m (weight 0 from s = 64 / 2 = 32 m):
+  // level 7 (32 m posts) is the first empty one.
+  EXPECT_FALSE(w.IsEmptyLevel(6));
+  EXPECT_TRUE(w.IsEmptyLevel(7));
+  EXPECT_TRUE(w.IsEmptyLevel(WorldDetail::kMaxLevel));
+  const DetailCacheStats before = w.cache_stats();
+  for (int level = 7; level <= 12; ++level) {
+    const double s = w.LevelSpacing(level);
+    // What a made tile would hold: exactly zero.
+    const std::vector<float> made = w.Generate(-1234.5, 987.0, s, 9, 9);
+    for (float v : made) EXPECT_TRUE(SameBits(v, 0.0f)) << level;
+    EXPECT_EQ(w.CalcCached(-1234.5 + 0.3 * s, 987.0, s), 0.0);
+    const auto tile = w.Tile(level, 3, -2);
+    ASSERT_EQ(tile->size(),
+              static_cast<size_t>((WorldDetail::kTile + 1) * (WorldDetail::kTile + 1)));
+    for (float v : *tile) ASSERT_TRUE(SameBits(v, 0.0f));
+    EXPECT_EQ(w.PrefetchTiles(level, {{0, 0}, {1, 0}}, 2), 0);
+  }
+  const DetailCacheStats after = w.cache_stats();
+  EXPECT_EQ(after.misses, before.misses);
+  EXPECT_EQ(after.hits, before.hits);
+  EXPECT_EQ(after.tiles, 0);
+  // The finest non-empty level still holds relief.
+  const std::vector<float> fine = w.Generate(0.0, 0.0, w.LevelSpacing(6), 64, 64);
+  double max_abs = 0.0;
+  for (float v : fine) max_abs = std::max(max_abs, std::abs(static_cast<double>(v)));
+  EXPECT_GT(max_abs, 0.01);
 }
 
 TEST(WorldDetailTerrain, PrefetchingAGridMakesEachTileItReadsOnceAndChangesNoHeight) {

@@ -93,6 +93,11 @@ TEST(RunCli, EmbeddedNominalRunsIntoRunNominalWithPlots) {
   EXPECT_EQ(ReadJson(dir / "run-nominal/summary.json")["outcome"], "landed");
   EXPECT_TRUE(fs::exists(dir / "run-nominal/plots/altitude.png")) << r.output;
   EXPECT_TRUE(fs::exists(dir / "run-nominal/plots/topo_map.png")) << r.output;
+  // The embedded world has procedural detail; with beams only (altimeter,
+  // velocimeter) the run builds no Embree scene, and the detail tiles it made
+  // are logged.
+  EXPECT_NE(r.output.find("terrain detail cache:"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("embree scene:"), std::string::npos) << r.output;
 }
 
 TEST(RunCli, OptimizerModeSavesPropellantAgainstTheNominal) {

@@ -6,6 +6,8 @@
 
 #include <string>
 #include <tuple>
+#include <utility>
+#include <vector>
 
 #include "core/config.h"
 #include "core/errors.h"
@@ -89,7 +91,7 @@ TEST(ScenarioReference, ResolvedConfigKeepsTheReferenceAndFullProceduralSettings
       << text;
   // The resolved text loads back into the same terrain settings.
   const ScenarioConfig r = LoadScenario(ConfigNode::LoadString(text, "resolved.yaml", "/"));
-  ASSERT_EQ(r.terrain.layers.size(), 1u);
+  ASSERT_EQ(r.terrain.layers.size(), 2u);  // the 30 m layer and the world's detail
   const ProceduralTerrainConfig& p = s.terrain.layers[0].procedural;
   const ProceduralTerrainConfig& q = r.terrain.layers[0].procedural;
   EXPECT_EQ(q.roughness.rms_m, p.roughness.rms_m);
@@ -106,15 +108,19 @@ TEST(ScenarioReference, ResolvedConfigKeepsTheReferenceAndFullProceduralSettings
 }
 
 TEST(ScenarioReference, ResolvedConfigKeepsADetailLayerAndABicubicProceduralLayer) {
+  // The shipped nominal world (data/terrain/world_nominal.yaml's layers), with
+  // the detail's settings changed to values no default has.
   std::string text = ReadTextFile(testing::SourceDir() / "data/scenarios/nominal_lsam.yaml");
-  const std::string from = "        roughness: {rms_m: 2.0, reference_scale_m: 2000}\n";
-  const size_t at = text.find(from);
-  ASSERT_NE(at, std::string::npos);
-  text.insert(
-      at + from.size(),
-      "      interpolation: bicubic\n"
-      "    - detail: {size_m: [30000, 8000], center_m: [-9000, 0], finest_m: 0.2, seed: 9,\n"
-      "               craters: {d_max_m: 90}, roughness: {rms_m: 0.2}}\n");
+  for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{
+           {"center_m: [-250000, 0]", "center_m: [-9000, 0]"},
+           {"finest_m: 0.1", "finest_m: 0.2"},
+           {"seed: 20261216", "seed: 9"},
+           {"craters: {d_max_m: 120}", "craters: {d_max_m: 90}"},
+           {"roughness: {rms_m: 0.15,", "roughness: {rms_m: 0.2,"}}) {
+    const size_t at = text.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    text.replace(at, from.size(), to);
+  }
   const ScenarioConfig s =
       LoadScenario(ConfigNode::LoadString(text, "s.yaml", testing::SourceDir() / "data/scenarios"));
   ASSERT_EQ(s.terrain.layers.size(), 2u);

@@ -170,6 +170,35 @@ TEST(OnboardMap, ResampledTruthHitsThePostsAndInterpolatesBetween) {
   EXPECT_NE(mid, truth.CalcHeight(lat0 + 0.5 * dlat, lon0));
 }
 
+// A terrain whose heights depend on the posts asked for: fine ripples that
+// posts 10 m or more apart do not hold.
+class LeveledTerrain final : public TerrainSource {
+ public:
+  double CalcHeight(double lat, double lon) const override { return CalcHeightAt(lat, lon, 0.0); }
+  double CalcHeightAt(double lat, double lon, double spacing_m) const override {
+    const double coarse = 10.0 * std::sin(lat * 1e4) + 5.0 * std::cos(lon * 1e4);
+    return spacing_m >= 10.0 ? coarse : coarse + 0.7 * std::sin(lat * 3e6) * std::cos(lon * 3e6);
+  }
+  bool has_levels_of_detail() const override { return true; }
+  bool Covers(double, double) const override { return true; }
+  GeoBox bounds() const override { return GeoBox{}; }
+  double resolution_m() const override { return 0.1; }
+  std::string description() const override { return "leveled"; }
+};
+
+TEST(OnboardMap, OverDetailAtEveryScaleThePostsHoldWhatTheirSpacingHolds) {
+  const LeveledTerrain truth;
+  const double lat0 = 0.1, lon0 = 0.4;
+  const ResampledTerrain map(truth, lat0, lon0, 60.0, 0.0, 0.0, 1);
+  const double dlat = 60.0 / Ellipsoid::Moon().a();
+  for (int i = -3; i <= 3; ++i) {
+    const double lat = lat0 + i * dlat;
+    EXPECT_EQ(map.CalcPostHeight(i, 0), truth.CalcHeightAt(lat, lon0, 60.0));
+    // Not point samples of the finest ripples.
+    EXPECT_NE(map.CalcPostHeight(i, 0), truth.CalcHeight(lat, lon0)) << i;
+  }
+}
+
 TEST(OnboardMap, ErrorModelHasItsStatisticsAndIsDeterministic) {
   const WavyTerrain truth;
   const ResampledTerrain a(truth, 0.0, 0.0, 30.0, 2.0, 0.5, 42);
