@@ -8,8 +8,22 @@ nav: {mode: perfect}
 vehicle: ../vehicles/lsam.yaml
 site: {lat_deg: 0.0, lon_deg: 23.5}
 gravity: {model: ../../../shared/data/moon/LP165P.cof, degree: 165, targeting_degree: 8}
+# LDEM_4 (0.25 deg posts, 7.6 km at the equator) and procedural detail
+# (env/world_detail.h) below its posts along the ground track, from before
+# PDI to 10 km past the site, +-20 km cross-range, down to 10 cm posts:
+# craters up to 2 km, fBm from 2 km, rocks, as south_pole_lsam's.
 terrain:
   base: ../../../shared/data/moon/LDEM_4.LBL
+  layers:
+    - detail:
+        center_m: [-250000, 0]
+        size_m: [520000, 40000]
+        finest_m: 0.1
+        seed: 20261218
+        craters: {d_max_m: 2000}
+        rocks: {k: 0.02, d_max_m: 2.0}
+        roughness: {rms_m: 8.0, reference_scale_m: 2000, hurst: 0.8}
+        cache_mb: 512
 orbit: {altitude_m: 100000, initial_phase_deg: 240}
 deorbit: {burn: impulsive, delta_v_mps: 18}
 pdi: {altitude_m: 19300}
