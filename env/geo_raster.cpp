@@ -244,6 +244,20 @@ GeoRaster SampleTerrain(const TerrainSource& source, const GeoGrid& grid) {
   return out;
 }
 
+GeoRaster SampleTerrain(const TerrainSource& source, const GeoGrid& grid, double spacing_m,
+                        int threads) {
+  source.PrefetchGrid(grid, spacing_m, threads);
+  GeoRaster out(grid);
+  for (int r = 0; r < grid.rows; ++r) {
+    const double lat = grid.lat_of_row(r);
+    for (int c = 0; c < grid.cols; ++c) {
+      out.at(r, c) = static_cast<float>(source.CalcHeightAt(lat, grid.lon_of_col(c), spacing_m));
+    }
+  }
+  out.Update();
+  return out;
+}
+
 }  // namespace trnsim
 
 namespace trnsim {

@@ -188,5 +188,10 @@ class RasterTerrain final : public TerrainSource {
 /// Samples any terrain source onto a grid (heights above the simulation's
 /// ellipsoid; NaN where the source has none). For building meshes of a stack.
 GeoRaster SampleTerrain(const TerrainSource& source, const GeoGrid& grid);
+/// The same for posts `spacing_m` apart (TerrainSource::CalcHeightAt): over
+/// procedural detail, what such posts hold, from tiles made once each
+/// (PrefetchGrid over `threads`), not point samples of the finest level.
+GeoRaster SampleTerrain(const TerrainSource& source, const GeoGrid& grid, double spacing_m,
+                        int threads = 1);
 
 }  // namespace trnsim

@@ -78,7 +78,9 @@ MapDatabase RenderMapDatabase(const TerrainSource& terrain, const MapConfig& con
   const Ellipsoid& E = Ellipsoid::Moon();
   const GeoGrid grid = MakeLocalGrid(config.center_lat_rad, config.center_lon_rad,
                                      config.size_east_m, config.size_north_m, config.gsd_m, E);
-  GeoRaster dem = SampleTerrain(terrain, grid);
+  // The map's heights at its own posts' level of detail (what an orbital
+  // DEM at the map's GSD holds).
+  GeoRaster dem = SampleTerrain(terrain, grid, config.gsd_m);
   const int64_t holes = dem.CountNoData();
   if (holes > 0) {
     throw DataError(terrain.description(),

@@ -1,6 +1,8 @@
 # Closed-loop LSAM descent with terrain-relative navigation: the
 # closed_loop_lsam scenario (navigation filter on the IMU, altimeter and
-# velocimeter) over the terrain of nominal_lsam_trn, with its TRN camera. Each
+# velocimeter) over the 6 m layer of nominal_lsam_trn (without its detail
+# layer: the TRN campaigns of docs/performance.md were flown on it), with
+# its TRN camera. Each
 # frame is registered from the flight software's navigation estimate (prior:
 # navigation, the sigma from the estimate's horizontal covariance) and the
 # filter fuses the fixes (TrnFixMeasurement on the bus): nav/updates.csv rows

@@ -1,6 +1,8 @@
 # Nominal LSAM descent with terrain-relative navigation: the nominal_lsam
 # scenario over a procedural terrain that covers the track from 8 km height
-# (33 km uprange) down to the site at 6 m posts, and a TRN model that renders
+# (33 km uprange) down to the site at 6 m posts, with procedural detail
+# (env/world_detail.h) below them along the whole track (craters under 24 m,
+# rocks, fBm from 7.8 m, to 10 cm posts), and a TRN model that renders
 # a 60 deg nadir frame every 5 s from 8 km down to 500 m, registers it against
 # map databases built by the run (12 and 6 m/px, their sun 20 deg away in
 # azimuth and 5 deg higher than the descent's) and logs each fix with its
@@ -24,6 +26,16 @@ terrain:
         craters: {d_max_m: 2000}
         rocks: {k: 0.0}
         roughness: {rms_m: 2.0, reference_scale_m: 2000}
+      interpolation: bicubic
+    - detail:
+        center_m: [-250000, 0]
+        size_m: [520000, 40000]
+        finest_m: 0.1
+        seed: 20261219
+        craters: {d_max_m: 24}
+        rocks: {k: 0.02, d_max_m: 2.0}
+        roughness: {rms_m: 0.024, reference_scale_m: 7.8, hurst: 0.8}
+        cache_mb: 512
 orbit: {altitude_m: 100000, initial_phase_deg: 240}
 deorbit: {burn: impulsive, delta_v_mps: 18}
 pdi: {altitude_m: 19300}

@@ -210,6 +210,30 @@ TEST(WorldDetail, LevelsCoarserThanEveryClassAreZeroAndNeverMade) {
   EXPECT_GT(max_abs, 0.01);
 }
 
+TEST(WorldDetailTerrain, SamplingAGridAtASpacingReadsThatLevelOnly) {
+  WorldDetailConfig cfg = SmallConfig();
+  cfg.cache_mb = 256.0;
+  // A 3 km x 2 km grid at 12 m posts (a TRN map's): level 5 (8 m posts,
+  // tiles of 2 km), a handful of tiles, where exact heights would make a
+  // finest-level tile for every post.
+  const GeoGrid g = MakeLocalGrid(
+      cfg.site_lat_rad, cfg.site_lon_rad + 2000.0 / Ellipsoid::Moon().a(), 3000.0, 2000.0, 12.0);
+  const WorldDetailTerrain t(cfg);
+  const GeoRaster dem = SampleTerrain(t, g, 12.0);
+  const DetailCacheStats st = t.detail().cache_stats();
+  EXPECT_LE(st.misses, 6);
+  EXPECT_GE(st.misses, 1);
+  bool any_differs = false;
+  for (int r = 0; r < g.rows; r += 7) {
+    for (int c = 0; c < g.cols; c += 5) {
+      const double lat = g.lat_of_row(r), lon = g.lon_of_col(c);
+      ASSERT_EQ(dem.at(r, c), static_cast<float>(t.CalcHeightAt(lat, lon, 12.0)));
+      any_differs = any_differs || dem.at(r, c) != static_cast<float>(t.CalcHeight(lat, lon));
+    }
+  }
+  EXPECT_TRUE(any_differs);  // not point samples of the finest level
+}
+
 TEST(WorldDetailTerrain, PrefetchingAGridMakesEachTileItReadsOnceAndChangesNoHeight) {
   WorldDetailConfig cfg = SmallConfig();
   cfg.cache_mb = 256.0;
