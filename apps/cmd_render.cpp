@@ -10,6 +10,9 @@
 // --renderer overrides the camera YAML's `renderer`. raycast renders through
 // an Embree scene of the terrain (the DEM at its native posts, or the
 // scenario's terrain stack as a run builds it); egl through a terrain mesh.
+// A world (--terrain, or a scenario whose terrain has procedural detail)
+// renders through the ray-cast camera, each frame on its own scene: the
+// layers without a raster coarse, posts at half the frame's GSD under it.
 //
 // The pose is X_LC: position in metres (East, North, Up of L) and roll, pitch,
 // yaw in degrees (render/scene_renderer.h MakeViewPoseInL: all zero looks
@@ -184,7 +187,10 @@ void RenderSingle(const RenderArgs& a) {
       terrain->description(), terrain->resolution_m(), lat * kRadToDeg, lon * kRadToDeg, h);
   std::string renderer = a.renderer;
   if (world && renderer.empty()) renderer = "raycast";
-  const CameraBackendChoice choice = ChooseRenderBackend(renderer, &cfg);
+  CameraBackendChoice choice = ChooseRenderBackend(renderer, &cfg);
+  if (world && a.renderer.empty()) {
+    choice.reason = "a world (--terrain) renders through the ray-cast camera";
+  }
   std::unique_ptr<EmbreeScene> scene;
   AlbedoMap albedo;  // a world's procedural albedo under the frame
   std::unique_ptr<SceneRenderer> backend;
@@ -241,10 +247,40 @@ void RenderAlongScenario(const RenderArgs& args) {
       ReadTextFile(dir / "run" / "trajectory.csv"), dir / "run" / "trajectory.csv");
   const std::unique_ptr<TerrainStack> terrain = MakeTerrainStack(scenario.terrain);
   const LandingFrame L(scenario.site_lat_rad, scenario.site_lon_rad);
-  const CameraBackendChoice choice = ChooseRenderBackend(args.renderer, &cfg);
+  // A world (procedural detail) is drawn as `--terrain` draws it: each frame
+  // through the ray-cast camera on its own scene at its resolution.
+  const bool world = terrain->has_levels_of_detail();
+  std::string renderer = args.renderer;
+  if (world && renderer.empty()) renderer = "raycast";
+  CameraBackendChoice choice = ChooseRenderBackend(renderer, &cfg);
+  if (world && args.renderer.empty()) {
+    choice.reason = "the terrain has procedural detail: frames on rings at half their GSD";
+  }
+  if (world && choice.backend != CameraBackend::kRayCast) {
+    throw UsageError(
+        "the scenario's terrain has procedural detail: it renders through the ray-cast camera "
+        "(--renderer raycast)");
+  }
   std::unique_ptr<EmbreeScene> scene;
-  const Camera camera(cfg, MakeRenderer(cfg, choice, camera_node, *terrain, L, &scene), *terrain, L,
-                      choice);
+  std::unique_ptr<Camera> whole_scene_camera;
+  // Over a world: the stack at coarse posts as the frames' outer shell, and
+  // rings at half each frame's GSD under its footprint, as a run's camera
+  // casts them (sim/frame_terrain.h).
+  FrameTerrain frame_terrain;
+  ModelContext ctx;
+  AlbedoMap albedo;
+  bool has_albedo = false;
+  if (world) {
+    scene =
+        std::make_unique<EmbreeScene>(*terrain, PlanSceneLayers(*terrain, L, {}, 0.25, 1'000'000));
+    ctx.terrain = terrain.get();
+    ctx.ray_caster = scene.get();
+    ctx.frame_scene = scene.get();
+    ctx.landing_frame = &L;
+  } else {
+    whole_scene_camera = std::make_unique<Camera>(
+        cfg, MakeRenderer(cfg, choice, camera_node, *terrain, L, &scene), *terrain, L, choice);
+  }
   const RngStreams streams(args.seed, scenario.run_index);
   // The sun of --sun-az/--sun-el, fixed in L for every frame (written to each frame.json).
   const Eigen::Vector3d to_sun_M =
@@ -264,6 +300,19 @@ void RenderAlongScenario(const RenderArgs& args) {
     const Eigen::Vector3d& rpy = cfg.mounting.rpy_rad;
     const Pose X_MC = L.X_ML() * MakeViewPoseInL(p_L, rpy[0], rpy[1], rpy[2]);
     Rng rng = streams.Stream(fmt::format("{}_{}", cfg.name, k));
+    // Over a world: this frame's rings and the world's albedo under them.
+    std::unique_ptr<Camera> frame_camera;
+    if (world) {
+      const RayCaster& caster = frame_terrain.PrepareCamera(ctx, X_MC, cfg);
+      if (frame_terrain.UpdateAlbedo(*terrain, L, cfg.photometry.albedo, &albedo)) {
+        has_albedo = true;
+      }
+      frame_camera = std::make_unique<Camera>(
+          cfg,
+          MakeCameraRenderer(cfg, choice, *terrain, L, has_albedo ? &albedo : nullptr, &caster),
+          *terrain, L, choice);
+    }
+    const Camera& camera = world ? *frame_camera : *whole_scene_camera;
     const CameraFrame f = camera.CalcFrame(X_MC, to_sun_M, SimTime::FromSeconds(t), &rng);
     const CameraFramePaths paths = SequenceFramePaths(dir, cfg.name, static_cast<int>(k), f.bits);
     if (f.valid) {

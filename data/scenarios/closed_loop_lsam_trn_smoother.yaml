@@ -27,6 +27,19 @@ terrain:
         craters: {d_max_m: 2000}
         rocks: {k: 0.0}
         roughness: {rms_m: 2.0, reference_scale_m: 2000}
+      interpolation: bicubic
+    - detail:                    # nominal_lsam_trn's detail below the 6 m posts
+        center_m: [-250000, 0]
+        size_m: [520000, 40000]
+        finest_m: 0.1
+        seed: 20261219
+        craters: {d_max_m: 24}
+        rocks: {k: 0.02, d_max_m: 2.0}
+        roughness: {rms_m: 0.024, reference_scale_m: 7.8, hurst: 0.8}
+        cache_mb: 512
+# The flight software's map: the terrain at 12 m posts (the detail finer than
+# them left out), as an orbital DEM holds it.
+onboard_map: {spacing_m: 12}
 orbit: {altitude_m: 100000, initial_phase_deg: 240}
 deorbit: {burn: impulsive, delta_v_mps: 18}
 pdi: {altitude_m: 19300}

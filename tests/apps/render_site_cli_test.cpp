@@ -81,8 +81,14 @@ TEST(RenderSiteCli, ScenarioFramesUseTheGivenSun) {
     const auto j = nlohmann::json::parse(ReadTextFile(e.path()));
     EXPECT_NEAR(j["sun"]["azimuth_deg_L"].get<double>(), -90.0, 1e-6) << e.path();
     EXPECT_NEAR(j["sun"]["elevation_deg_L"].get<double>(), 8.0, 1e-6) << e.path();
+    // The scenario's world has procedural detail: the frame is cast on rings
+    // under its footprint, through the ray-cast camera.
+    EXPECT_EQ(j["renderer_backend"], "raycast") << e.path();
+    EXPECT_NE(j["renderer_reason"].get<std::string>().find("procedural detail"), std::string::npos)
+        << e.path();
   }
   EXPECT_EQ(sidecars, 1);
+  EXPECT_NE(r.output.find("terrain detail cache:"), std::string::npos) << r.output;
 }
 
 }  // namespace

@@ -64,6 +64,12 @@ fs::path WriteScenario(const fs::path& dir, double rate_hz) {
   std::string sc = ReadTextFile(testing::SourceDir() / "data/scenarios/nominal_lsam.yaml");
   const std::string veh = "../vehicles/lsam.yaml";
   sc.replace(sc.find(veh), veh.size(), (testing::SourceDir() / "data/vehicles/lsam.yaml").string());
+  // Over the 30 m layer alone: the recorder is under test, not the world's
+  // rings (which would take each frame's time several times over).
+  const size_t d0 = sc.find("    - detail:\n"), d1 = sc.find("\norbit:");
+  EXPECT_NE(d0, std::string::npos);
+  EXPECT_NE(d1, std::string::npos);
+  if (d0 != std::string::npos && d1 != std::string::npos && d1 > d0) sc.erase(d0, d1 + 1 - d0);
   const size_t s = sc.find("sensors:");
   EXPECT_NE(s, std::string::npos);
   sc.insert(s + std::string("sensors:\n").size(),
