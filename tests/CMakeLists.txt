@@ -46,7 +46,16 @@ function(trnsim_add_test name)
     add_test(NAME ${name} COMMAND test_${name})
     set_tests_properties(${name} PROPERTIES TIMEOUT 1800 LABELS "${T_LABELS}")
   else()
-    gtest_discover_tests(test_${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS "${T_LABELS}")
+    # COST orders a run without CTest's timing history (a clean checkout, as
+    # in CI): the e2e tests, tens of seconds each, start before the unit
+    # tests, so that two at a time end together instead of one long test
+    # running alone at the end.
+    set(cost 1)
+    if(T_LABELS STREQUAL "e2e")
+      set(cost 100)
+    endif()
+    gtest_discover_tests(test_${name} DISCOVERY_TIMEOUT 60
+                         PROPERTIES TIMEOUT 900 LABELS "${T_LABELS}" COST ${cost})
   endif()
 endfunction()
 

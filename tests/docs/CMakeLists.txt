@@ -8,4 +8,5 @@ add_test(NAME readme_examples
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/readme_examples.py
     --readme ${TRNSIM_SOURCE_ROOT}/README.md --cli $<TARGET_FILE:trnsim>
     --source-dir ${TRNSIM_SOURCE_ROOT} --build-dir ${CMAKE_BINARY_DIR})
-set_tests_properties(readme_examples PROPERTIES LABELS e2e TIMEOUT 3600)
+# The longest test (about 3 min): first when CTest has no timing history.
+set_tests_properties(readme_examples PROPERTIES LABELS e2e TIMEOUT 3600 COST 1000)
