@@ -269,7 +269,6 @@ void RenderAlongScenario(const RenderArgs& args) {
   FrameTerrain frame_terrain;
   ModelContext ctx;
   AlbedoMap albedo;
-  bool has_albedo = false;
   if (world) {
     scene =
         std::make_unique<EmbreeScene>(*terrain, PlanSceneLayers(*terrain, L, {}, 0.25, 1'000'000));
@@ -304,9 +303,8 @@ void RenderAlongScenario(const RenderArgs& args) {
     std::unique_ptr<Camera> frame_camera;
     if (world) {
       const RayCaster& caster = frame_terrain.PrepareCamera(ctx, X_MC, cfg);
-      if (frame_terrain.UpdateAlbedo(*terrain, L, cfg.photometry.albedo, &albedo)) {
-        has_albedo = true;
-      }
+      const bool has_albedo =
+          frame_terrain.UpdateAlbedo(*terrain, L, cfg.photometry.albedo, &albedo);
       frame_camera = std::make_unique<Camera>(
           cfg,
           MakeCameraRenderer(cfg, choice, *terrain, L, has_albedo ? &albedo : nullptr, &caster),
