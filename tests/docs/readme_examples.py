@@ -27,6 +27,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 
 FENCE = re.compile(r"^```sh\s*$")
 MARK = re.compile(r"^<!--\s*doc-test:\s*(check-only|setup)\s*(.*?)\s*-->\s*$")
@@ -131,8 +132,10 @@ def main():
         script = body.replace("./build/release/apps/trnsim", "trnsim")
         setup = "\n".join(arg for k, arg in marks if k == "setup")
         print(f"{where}: running\n{script}", flush=True)
+        start = time.monotonic()
         r = subprocess.run(["bash", "-c", prelude + setup + "\n" + script], cwd=work,
                            capture_output=True, text=True, env=env)
+        print(f"{where}: exit {r.returncode} in {time.monotonic() - start:.1f} s", flush=True)
         ran += 1
         if r.returncode != 0:
             failures.append(f"{where}: exit {r.returncode}\n{r.stdout[-3000:]}{r.stderr[-3000:]}")

@@ -10,23 +10,24 @@ target_compile_definitions(test_sim_run_cli PRIVATE TRNSIM_CLI_PATH="$<TARGET_FI
 trnsim_add_test(sim_camera_model SOURCES camera_model_test.cpp LIBS trnsim::sim nlohmann_json::nlohmann_json)
 trnsim_add_test(sim_loop SOURCES loop_test.cpp LIBS trnsim::sim)
 trnsim_add_test(sim_scheduler SOURCES scheduler_test.cpp LIBS trnsim::sim)
-trnsim_add_test(sim_golden SOURCES golden_test.cpp LIBS trnsim::core LABELS e2e)
+# --- golden digests and config.resolved.yaml as a replay, from one run of each scenario ---
+trnsim_add_test(sim_golden SOURCES golden_test.cpp LIBS trnsim::core nlohmann_json::nlohmann_json
+  LABELS e2e)
+target_compile_definitions(test_sim_golden PRIVATE TRNSIM_CLI_PATH="$<TARGET_FILE:trnsim>")
 if(CMAKE_BUILD_TYPE STREQUAL "Release")
   target_compile_definitions(test_sim_golden PRIVATE TRNSIM_GOLDEN_BUILD)
 endif()
 trnsim_add_test(sim_lidar_models SOURCES lidar_models_test.cpp LIBS trnsim::sim)
 trnsim_add_test(sim_streaming SOURCES streaming_test.cpp LIBS trnsim::core LABELS e2e)
 target_compile_definitions(test_sim_streaming PRIVATE TRNSIM_CLI_PATH="$<TARGET_FILE:trnsim>")
-# --- scenario reference values and config.resolved.yaml as a replay ---
+# --- scenario reference values ---
 trnsim_add_test(sim_scenario_reference SOURCES scenario_reference_test.cpp LIBS trnsim::sim)
-trnsim_add_test(sim_replay SOURCES replay_test.cpp LIBS trnsim::sim nlohmann_json::nlohmann_json
-  LABELS e2e)
-target_compile_definitions(test_sim_replay PRIVATE TRNSIM_CLI_PATH="$<TARGET_FILE:trnsim>")
 # --- montecarlo ---
 trnsim_add_test(sim_montecarlo SOURCES montecarlo_test.cpp LIBS trnsim::montecarlo
   nlohmann_json::nlohmann_json)
-trnsim_add_test(sim_mc_cli SOURCES mc_cli_test.cpp LIBS trnsim::core nlohmann_json::nlohmann_json
-  LABELS e2e)
+# One process: its tests compare their campaigns with one reference campaign.
+trnsim_add_test(sim_mc_cli ONE_PROCESS SOURCES mc_cli_test.cpp LIBS trnsim::core
+  nlohmann_json::nlohmann_json LABELS e2e)
 target_compile_definitions(test_sim_mc_cli PRIVATE TRNSIM_CLI_PATH="$<TARGET_FILE:trnsim>")
 # --- kill-safety: trnsim run killed with SIGKILL, rerun into the same folder ---
 trnsim_add_test(sim_kill_safety SOURCES kill_safety_test.cpp LIBS trnsim::core LABELS e2e)

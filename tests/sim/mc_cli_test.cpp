@@ -37,8 +37,9 @@ std::string RunName(int i) {
 
 std::string Quote(const fs::path& p) { return "'" + p.string() + "'"; }
 
-// The reference: the uninterrupted campaign on one thread, with plots. Each
-// test process flies its own (CTest runs the tests of this file in parallel).
+// The reference: the uninterrupted campaign on one thread, with plots, flown
+// once per process (CTest runs this file's tests in one process:
+// tests/sim/CMakeLists.txt, ONE_PROCESS).
 const fs::path& Reference() {
   static const fs::path dir = [] {
     const fs::path d = testing::MakeProgramTempDir("mc_reference");
