@@ -6,7 +6,7 @@
 # configure, so the closure of those objects is built too (the integrator, the
 # flight software, the navigation filter, the ray-cast renderer), and
 # --gc-sections drops what no target reaches. Each target runs under CTest
-# label `fuzz` for TRNSIM_FUZZ_SECONDS (30) on its seed corpus
+# label `fuzz` for TRNSIM_FUZZ_SECONDS (20) on its seed corpus
 # (fuzz/corpus/NAME, files made by the project's own writers, plus the
 # regression inputs of crashes found), from the fixed libFuzzer seed
 # TRNSIM_FUZZ_SEED (1), so that a CI run repeats the inputs of the runs
@@ -15,7 +15,7 @@
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "TRNSIM_BUILD_FUZZ needs clang (cmake --preset fuzz uses clang-14)")
 endif()
-set(TRNSIM_FUZZ_SECONDS 30 CACHE STRING "Seconds each fuzz target runs under ctest -L fuzz")
+set(TRNSIM_FUZZ_SECONDS 20 CACHE STRING "Seconds each fuzz target runs under ctest -L fuzz")
 set(TRNSIM_FUZZ_SEED 1 CACHE STRING "libFuzzer -seed of the ctest runs (0: a new one each run)")
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

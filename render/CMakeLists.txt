@@ -33,5 +33,7 @@ target_link_libraries(trnsim_render PRIVATE GDAL::GDAL fmt::fmt)
 # factories, which throw "built without EGL", and the ray-cast camera remains.
 if(TRNSIM_HAS_EGL)
   target_link_libraries(trnsim_render PRIVATE OpenGL::EGL OpenGL::OpenGL)
-  target_compile_definitions(trnsim_render PUBLIC TRNSIM_HAS_EGL=1)
+  # On gl_renderer.cpp alone (HasEglRenderer() tells the rest): the other
+  # objects are then the same with and without EGL.
+  set_source_files_properties(gl_renderer.cpp PROPERTIES COMPILE_DEFINITIONS TRNSIM_HAS_EGL=1)
 endif()

@@ -1070,6 +1070,14 @@ class EglGlRenderer final : public GlRenderer {
 }  // namespace
 #endif  // TRNSIM_HAS_EGL
 
+bool HasEglRenderer() {
+#ifdef TRNSIM_HAS_EGL
+  return true;
+#else
+  return false;
+#endif
+}
+
 std::unique_ptr<GlRenderer> MakeGlRenderer(const TerrainMesh& mesh, const AlbedoMap* albedo,
                                            const GlRendererConfig& config) {
 #ifdef TRNSIM_HAS_EGL

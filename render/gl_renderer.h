@@ -39,11 +39,11 @@
 
 namespace trnsim {
 
-#ifdef TRNSIM_HAS_EGL
-inline constexpr bool kHasEglRenderer = true;
-#else
-inline constexpr bool kHasEglRenderer = false;
-#endif
+/// Whether this build has the EGL/OpenGL renderer (TRNSIM_WITH_EGL and EGL
+/// found at configure time). A function, not a macro of this header: only
+/// gl_renderer.cpp is compiled differently without EGL, so that every other
+/// object of the two builds is the same (and ccache shares them).
+bool HasEglRenderer();
 
 enum class EglPlatform { kAuto, kDevice, kSurfaceless };
 std::string EglPlatformToString(EglPlatform platform);
@@ -91,7 +91,7 @@ class GlRenderer : public SceneRenderer {
 /// The EGL renderer of `mesh` (uploaded now; the mesh may be destroyed after).
 /// `albedo` may be null (the photometry's constant albedo applies). Throws
 /// std::runtime_error naming every EGL platform tried when none gives an
-/// OpenGL 4.5 core context, or "built without EGL" when !kHasEglRenderer;
+/// OpenGL 4.5 core context, or "built without EGL" when !HasEglRenderer();
 /// DataError when the mesh and targets exceed gpu_memory_budget_mb.
 std::unique_ptr<GlRenderer> MakeGlRenderer(const TerrainMesh& mesh, const AlbedoMap* albedo,
                                            const GlRendererConfig& config = {});

@@ -12,4 +12,4 @@ $SUDO apt-get install -y -qq --no-install-recommends \
   nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev \
   libegl-dev libgl-dev libopengl-dev libgles-dev libegl-mesa0 libgl1-mesa-dri \
   libepoxy-dev libopenmpi-dev openmpi-bin python3-matplotlib python3-numpy \
-  clang-14 libclang-rt-14-dev clang-format
+  clang-14 libclang-rt-14-dev clang-format ccache

@@ -323,7 +323,7 @@ CameraBackendChoice ChooseCameraBackend(const CameraConfig& config) {
   if (config.backend != CameraBackend::kAuto) {
     choice = {config.backend, fmt::format("renderer: {} in the camera configuration",
                                           CameraBackendToString(config.backend))};
-  } else if (!kHasEglRenderer) {
+  } else if (!HasEglRenderer()) {
     choice = {CameraBackend::kRayCast, "auto: trnsim was built without EGL"};
   } else {
     bool ok = true;

@@ -75,7 +75,7 @@ HillsScene& Hills() {
 TEST(GlRenderer, CreatesHeadlessOpenGl45Context) {
   const std::string d = DescribeEglContext();
   EXPECT_NE(d.find("OpenGL 4.5"), std::string::npos) << d;
-  EXPECT_TRUE(kHasEglRenderer);
+  EXPECT_TRUE(HasEglRenderer());
 }
 
 TEST(GlRenderer, DeviceOnlyPlatformFailsWithOneClearErrorOrWorks) {

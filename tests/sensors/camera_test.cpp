@@ -150,7 +150,7 @@ TEST(CameraBackendChoice, AutoTakesRayCastOnSoftwareEglAndEglOnHardware) {
   EXPECT_NE(c.backend, CameraBackend::kAuto);
   EXPECT_EQ(c.reason.rfind("auto: ", 0), 0u) << c.reason;
   EXPECT_EQ(c.backend == CameraBackend::kRayCast,
-            !kHasEglRenderer || c.reason.find("hardware") == std::string::npos)
+            !HasEglRenderer() || c.reason.find("hardware") == std::string::npos)
       << c.reason;
 }
 

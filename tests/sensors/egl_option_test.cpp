@@ -23,11 +23,11 @@ const LandingFrame& Site() {
 
 TEST(EglOption, RendererAvailabilityIsTheConfiguredOne) {
   // TRNSIM_EXPECT_EGL is what CMake decided (TRNSIM_WITH_EGL and EGL found).
-  EXPECT_EQ(kHasEglRenderer, TRNSIM_EXPECT_EGL != 0);
+  EXPECT_EQ(HasEglRenderer(), TRNSIM_EXPECT_EGL != 0);
 }
 
 TEST(EglOption, WithoutEglTheFactoryNamesTheMissingBackend) {
-  if (kHasEglRenderer) GTEST_SKIP() << "built with EGL";
+  if (HasEglRenderer()) GTEST_SKIP() << "built with EGL";
   try {
     (void)DescribeEglContext();
     ADD_FAILURE() << "no error";
