@@ -17,9 +17,11 @@ set_source_files_properties(test_util.cpp PROPERTIES
   COMPILE_DEFINITIONS TRNSIM_CLI="$<TARGET_FILE:trnsim>")
 trnsim_target_options(trnsim_test_util)
 # One precompiled header for every test (REUSE_FROM in trnsim_add_test): the
-# headers nearly all of them include. Parsing them took 2-3 s of each test's
-# compile (of 5-25 s), in each of the release and sanitizer trees. The tests
-# still include what they use; TRNSIM_TEST_PCH=OFF builds them without it.
+# headers nearly all of them include. Parsing them took 1-3 s of a test's
+# compile at -O3 (of 5-13 s), 2-9 s under the sanitizers (of 10-26 s); the
+# tests' objects compile in 14-17 % less CPU (docs/performance.md, "Build").
+# The tests still include what they use; TRNSIM_TEST_PCH=OFF builds them
+# without it.
 option(TRNSIM_TEST_PCH "Compile the tests with a shared precompiled header" ON)
 if(TRNSIM_TEST_PCH)
   target_precompile_headers(trnsim_test_util PRIVATE
@@ -63,26 +65,24 @@ function(trnsim_add_test name)
       $<$<CXX_COMPILER_ID:GNU>:-Wno-stringop-overflow -Wno-array-bounds>)
   endif()
   add_dependencies(test_${name} trnsim)
+  # COST orders a run without CTest's timing history (a clean checkout, as in
+  # CI): the one-process suites and the e2e tests, tens of seconds each, start
+  # before the unit tests, so that two at a time end together instead of one
+  # long test running alone at the end.
+  set(cost 1)
+  if(T_ONE_PROCESS)
+    set(cost 200)
+  elseif(T_LABELS STREQUAL "e2e")
+    set(cost 100)
+  endif()
   if(TRNSIM_SANITIZE OR T_ONE_PROCESS)
     # One CTest test per executable: a suite's shared fixture (a flight plan,
     # map databases, a scene) is built once per executable instead of once
     # per test process, which the sanitizers make slow. The release tree
     # runs every test in a process of its own, but for ONE_PROCESS suites.
-    set(cost 1)
-    if(T_ONE_PROCESS)
-      set(cost 200)
-    endif()
     add_test(NAME ${name} COMMAND test_${name})
     set_tests_properties(${name} PROPERTIES TIMEOUT 1800 LABELS "${T_LABELS}" COST ${cost})
   else()
-    # COST orders a run without CTest's timing history (a clean checkout, as
-    # in CI): the e2e tests, tens of seconds each, start before the unit
-    # tests, so that two at a time end together instead of one long test
-    # running alone at the end.
-    set(cost 1)
-    if(T_LABELS STREQUAL "e2e")
-      set(cost 100)
-    endif()
     gtest_discover_tests(test_${name} DISCOVERY_TIMEOUT 60
                          PROPERTIES TIMEOUT 900 LABELS "${T_LABELS}" COST ${cost})
   endif()
