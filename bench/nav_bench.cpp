@@ -169,6 +169,8 @@ void BM_SmootherKeyframe(benchmark::State& state) {
   state.counters["solve_ms"] =
       1e3 * (s1.solve_seconds - s0.solve_seconds) / static_cast<double>(s1.solves - s0.solves);
   state.counters["window"] = s1.window;
+  state.counters["iterations_per_solve"] = static_cast<double>(s1.iterations - s0.iterations) /
+                                           static_cast<double>(s1.solves - s0.solves);
   state.counters["solves_per_iter"] =
       static_cast<double>(s1.solves - s0.solves) / static_cast<double>(state.iterations());
 }

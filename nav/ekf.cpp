@@ -17,6 +17,14 @@ namespace trnsim {
 namespace {
 
 constexpr double kMaxStep_s = 1.0;
+using navmodel::kBa;
+using navmodel::kBalt;
+using navmodel::kBvel;
+using navmodel::kDg;
+using navmodel::kP;
+using navmodel::kSalt;
+using navmodel::kSvel;
+using navmodel::kV;
 
 }  // namespace
 
@@ -29,6 +37,7 @@ Ekf::Ekf(const NavFilterConfig& config, const GravityModel& onboard_gravity,
     P_.block(i, i, n, n) = Eigen::MatrixXd::Identity(n, n) * (sigma * sigma);
   };
   prior(kBa, 3, config_.accel_bias_sigma_mps2);
+  prior(kDg, 3, config_.gravity_error_sigma_mps2);
   prior(kBalt, 1, config_.altimeter_bias_sigma_m);
   prior(kSalt, 1, config_.altimeter_scale_sigma);
   prior(kBvel, 3, config_.velocimeter_bias_sigma_mps);
@@ -63,8 +72,9 @@ void Ekf::Propagate(double t_to_s, const Held& held, StateVector* x, StateMatrix
   const Eigen::Vector3d ba = x->segment<3>(kBa);
   const Eigen::Vector3d f_M =
       held.imu ? Eigen::Vector3d(R_MB_ * (held.f_B - ba)) : Eigen::Vector3d::Zero();
+  Eigen::Vector3d dg = x->segment<3>(kDg);
   auto accel = [&](const Eigen::Vector3d& p, const Eigen::Vector3d& v) -> Eigen::Vector3d {
-    return gravity_.CalcAcceleration(p) - 2.0 * w.cross(v) - w.cross(w.cross(p)) + f_M;
+    return gravity_.CalcAcceleration(p) + dg - 2.0 * w.cross(v) - w.cross(w.cross(p)) + f_M;
   };
   // Continuous process-noise densities [(m/s^2)^2 s] on the velocity, in M.
   Eigen::Matrix3d q_v =
@@ -78,18 +88,24 @@ void Ekf::Propagate(double t_to_s, const Held& held, StateVector* x, StateMatrix
     const double h = std::min(kMaxStep_s, t_to_s - t);
     Eigen::Vector3d p = x->segment<3>(kP);
     Eigen::Vector3d v = x->segment<3>(kV);
-    // Transition matrix at the start of the step.
+    // Transition matrix at the start of the step: the motion's states
+    // (p, v, b_a, dg); the calibration's transition is the identity.
     const double r = p.norm();
     const Eigen::Vector3d u = p / r;
     const Eigen::Matrix3d G =
         gravity_.gm() / (r * r * r) * (3.0 * u * u.transpose() - Eigen::Matrix3d::Identity());
-    StateMatrix F = StateMatrix::Zero();
+    navmodel::KinMatrix F = navmodel::KinMatrix::Zero();
     F.block<3, 3>(kP, kV).setIdentity();
     F.block<3, 3>(kV, kP) = G - W * W;
     F.block<3, 3>(kV, kV) = -2.0 * W;
     if (held.imu) F.block<3, 3>(kV, kBa) = -R_MB_;
-    const StateMatrix Fh = F * h;
-    const StateMatrix Phi = StateMatrix::Identity() + Fh + 0.5 * Fh * Fh;
+    F.block<3, 3>(kV, kDg).setIdentity();
+    // The gravity error over the step, held constant within it (its decay
+    // over a step is exp(-|v| h / L), 0.4 % at orbital speed and 1 s).
+    const navmodel::GravityErrorStep ge = navmodel::CalcGravityErrorStep(config_, v.norm(), h);
+    const navmodel::KinMatrix Fh = F * h;
+    navmodel::KinMatrix Phi = navmodel::KinMatrix::Identity() + Fh + 0.5 * Fh * Fh;
+    Phi.block<3, 3>(kDg, kDg) = Eigen::Matrix3d::Identity() * ge.phi;
     // RK4 on (p, v).
     const Eigen::Vector3d k1p = v, k1v = accel(p, v);
     const Eigen::Vector3d k2p = v + 0.5 * h * k1v, k2v = accel(p + 0.5 * h * k1p, k2p);
@@ -99,16 +115,18 @@ void Ekf::Propagate(double t_to_s, const Held& held, StateVector* x, StateMatrix
     v += h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
     x->segment<3>(kP) = p;
     x->segment<3>(kV) = v;
+    dg *= ge.phi;
+    x->segment<3>(kDg) = dg;
     // Covariance.
-    StateMatrix Q = StateMatrix::Zero();
+    navmodel::KinMatrix Q = navmodel::KinMatrix::Zero();
     Q.block<3, 3>(kP, kP) = q_v * (h * h * h / 3.0);
     Q.block<3, 3>(kP, kV) = q_v * (h * h / 2.0);
     Q.block<3, 3>(kV, kP) = q_v * (h * h / 2.0);
     Q.block<3, 3>(kV, kV) = q_v * h;
     Q.block<3, 3>(kBa, kBa) = Eigen::Matrix3d::Identity() * (q_ba * h);
-    Q.block<3, 3>(kBvel, kBvel) = Eigen::Matrix3d::Identity() * (q_bv * h);
-    StateMatrix Pn = Phi * (*P) * Phi.transpose() + Q;
-    *P = 0.5 * (Pn + Pn.transpose());
+    Q.block<3, 3>(kDg, kDg) = Eigen::Matrix3d::Identity() * ge.q;
+    navmodel::PropagateCovariance(Phi, Q, P);
+    P->block<3, 3>(kBvel, kBvel).diagonal().array() += q_bv * h;
     t += h;
   }
 }

@@ -12,7 +12,8 @@
 // while the IMU is running (so that the next IMU sample propagates over its
 // whole interval), and propagates the state itself otherwise (the long
 // coasts, where nothing else moves it on). Propagation substeps are at most
-// 1 s: RK4 for position and velocity, the transition matrix to second order.
+// 1 s: RK4 for position and velocity, the transition matrix to second order
+// (the gravity error's own transition exact).
 
 #include <Eigen/Core>
 
@@ -20,15 +21,16 @@
 #include <vector>
 
 #include "nav/nav_filter.h"
+#include "nav/nav_models.h"
 
 namespace trnsim {
 
 class Ekf final : public NavFilter {
  public:
-  static constexpr int kN = 17;
-  enum Index : int { kP = 0, kV = 3, kBa = 6, kBalt = 9, kSalt = 10, kBvel = 11, kSvel = 14 };
-  using StateVector = Eigen::Matrix<double, kN, 1>;
-  using StateMatrix = Eigen::Matrix<double, kN, kN>;
+  // The state layout of nav/nav_models.h.
+  static constexpr int kN = navmodel::kN;
+  using StateVector = navmodel::StateVector;
+  using StateMatrix = navmodel::StateMatrix;
 
   /// The references must outlive the filter.
   Ekf(const NavFilterConfig& config, const GravityModel& onboard_gravity,

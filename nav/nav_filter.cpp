@@ -102,7 +102,8 @@ NavFilterConfig LoadNavFilterConfig(const ConfigNode& nav) {
     double hi;
   };
   for (const Sigma& s :
-       {Sigma{"gravity_noise_mps2", &c.gravity_noise_mps2, 1.0},
+       {Sigma{"gravity_error_sigma_mps2", &c.gravity_error_sigma_mps2, 1.0},
+        Sigma{"gravity_noise_mps2", &c.gravity_noise_mps2, 1.0},
         Sigma{"accel_bias_sigma_mps2", &c.accel_bias_sigma_mps2, 1.0},
         Sigma{"accel_bias_walk_mps2_rts", &c.accel_bias_walk_mps2_rts, 1.0},
         Sigma{"altimeter_bias_sigma_m", &c.altimeter_bias_sigma_m, 1.0e4},
@@ -114,6 +115,8 @@ NavFilterConfig LoadNavFilterConfig(const ConfigNode& nav) {
     nav.Read(s.key, s.value);
     nav.CheckRange(s.key, *s.value, 0.0, s.hi);
   }
+  nav.Read("gravity_error_length_m", &c.gravity_error_length_m);
+  nav.CheckRange("gravity_error_length_m", c.gravity_error_length_m, 1.0, 1.0e8);
   const bool smoother =
       c.estimator == NavEstimator::kSmoother || c.baseline == NavEstimator::kSmoother;
   if (smoother && !(c.accel_bias_walk_mps2_rts > 0.0)) {
@@ -133,7 +136,8 @@ std::string FormatNavFilterConfig(const NavFilterConfig& c) {
   return fmt::format(
       "estimator: {}, baseline: {}, initial_knowledge: {{along_track_m: {}, cross_track_m: {}, "
       "radial_m: {}, "
-      "velocity_mps: {}}}, gravity_degree: {}, gravity_noise_mps2: {}, accel_bias_sigma_mps2: {}, "
+      "velocity_mps: {}}}, gravity_degree: {}, gravity_error_sigma_mps2: {}, "
+      "gravity_error_length_m: {}, gravity_noise_mps2: {}, accel_bias_sigma_mps2: {}, "
       "accel_bias_walk_mps2_rts: {}, altimeter_bias_sigma_m: {}, altimeter_scale_sigma: {}, "
       "velocimeter_bias_sigma_mps: {}, velocimeter_scale_sigma: {}, "
       "velocimeter_bias_walk_mps_rts: {}, map_sigma_m: {}, altimeter_terrain_slope: {}, "
@@ -143,7 +147,8 @@ std::string FormatNavFilterConfig(const NavFilterConfig& c) {
       NavEstimatorToString(c.estimator),
       c.baseline ? NavEstimatorToString(*c.baseline) : std::string("none"),
       FormatDouble(k.along_track_m), FormatDouble(k.cross_track_m), FormatDouble(k.radial_m),
-      FormatDouble(k.velocity_mps), c.gravity_degree, FormatDouble(c.gravity_noise_mps2),
+      FormatDouble(k.velocity_mps), c.gravity_degree, FormatDouble(c.gravity_error_sigma_mps2),
+      FormatDouble(c.gravity_error_length_m), FormatDouble(c.gravity_noise_mps2),
       FormatDouble(c.accel_bias_sigma_mps2), FormatDouble(c.accel_bias_walk_mps2_rts),
       FormatDouble(c.altimeter_bias_sigma_m), FormatDouble(c.altimeter_scale_sigma),
       FormatDouble(c.velocimeter_bias_sigma_mps), FormatDouble(c.velocimeter_scale_sigma),

@@ -6,16 +6,32 @@
 // map and its own onboard gravity model, never truth.
 //
 // State (estimator `ekf`, nav/ekf.h, or `smoother`, nav/smoother.h; the
-// measurement models both use are in nav/nav_models.h), 17 components:
+// measurement models both use are in nav/nav_models.h), 20 components:
 //   p_MB_M (3), v_MB_M (3)                position and velocity in M
 //   b_a_B (3)                             accelerometer bias, in B
+//   dg_M (3)                              onboard gravity model's error, in M
 //   b_alt, s_alt (2)                      altimeter bias [m] and scale factor
 //   b_vel_enu (3), s_vel_enu (3)          velocimeter bias [m/s] and scale factor per component
 // Propagation by the IMU's specific force, rotated to M by the attitude the
 // flight software commanded (ImuMeasurement::R_MB), with the onboard gravity
-// model (a lower degree than truth: its error enters as process noise), the
-// Coriolis and centrifugal terms of the rotating frame M. Without IMU samples
-// (the coasts) the specific force is zero.
+// model plus dg_M, the Coriolis and centrifugal terms of the rotating frame M.
+// Without IMU samples (the coasts) the specific force is zero.
+// The onboard model is of a lower degree than truth. The degrees it leaves
+// out are a smooth field along the track, not white noise, so their effect is
+// a state: dg_M is a first-order Gauss-Markov process in distance flown over
+// the ground (each axis of steady-state sigma gravity_error_sigma_mps2,
+// correlation length gravity_error_length_m; over a step h at the speed |v_M|
+// in M, dg <- exp(-|v_M| h / L) dg plus noise of variance
+// sigma^2 (1 - exp(-2 |v_M| h / L))). Hovering, the error stays what it is.
+// The defaults are for the builtin 8 x 8 field flown on degree 4: its degrees
+// 5-8 along an equatorial track between 100 km and 2 km altitude have an RMS
+// of 1.2-3.1e-4 m/s^2 per axis and fall to 1/e correlation in 320-450 km.
+// That field's correlation is smooth (0.99 at 30 km) and its along-track
+// component changes sign, so an exponential correlation of the same sigma
+// overstates the error's growth; sigma is set below the RMS, from the
+// closed-loop campaigns (docs/performance.md, "The gravity error as a state").
+// Set both for another truth or onboard degree.
+// gravity_noise_mps2 adds white acceleration noise on top.
 //
 // Updates, each gated on its normalised innovation squared (NIS = y' S^-1 y
 // against the chi-square quantile of gate_probability for its dimension):
@@ -70,8 +86,10 @@
 //                huber_sigma: 3, max_iterations: 10}   # estimator smoother only
 //     initial_knowledge: {along_track_m: 300, cross_track_m: 100, radial_m: 50, velocity_mps: 0.1}
 //     gravity_degree: 4                    # onboard gravity model (truth: the scenario's)
-//     gravity_noise_mps2: 3.0e-4           # white acceleration noise [m/s^2/sqrt(Hz)]: the
-//                                          # onboard gravity's missing degrees
+//     gravity_error_sigma_mps2: 1.2e-4     # the missing degrees' error, 1 sigma per axis
+//     gravity_error_length_m: 4.0e5        # and its correlation length along the track
+//                                          # (0 sigma: no such state)
+//     gravity_noise_mps2: 3.0e-4           # white acceleration noise [m/s^2/sqrt(Hz)]
 //     accel_bias_sigma_mps2: 2.94e-3       # prior (300 ug)
 //     accel_bias_walk_mps2_rts: 1.0e-4     # random walk of the estimated bias
 //                                          # (absorbs the scale factor); > 0 for the smoother
@@ -148,6 +166,10 @@ struct NavFilterConfig {
   SmootherConfig smoother;
   InitialKnowledgeConfig initial_knowledge;
   int gravity_degree = 4;
+  /// The Gauss-Markov gravity error dg_M (above): 1 sigma per axis [m/s^2]
+  /// and correlation length over the ground [m].
+  double gravity_error_sigma_mps2 = 1.2e-4;
+  double gravity_error_length_m = 4.0e5;
   double gravity_noise_mps2 = 3.0e-4;
   double accel_bias_sigma_mps2 = 2.94e-3;
   double accel_bias_walk_mps2_rts = 1.0e-4;

@@ -8,6 +8,25 @@
 
 namespace trnsim::navmodel {
 
+void PropagateCovariance(const KinMatrix& Phi, const KinMatrix& Q_kin, StateMatrix* P) {
+  constexpr int kCal = kN - kKin;
+  const KinMatrix Pkk = Phi * P->topLeftCorner<kKin, kKin>() * Phi.transpose() + Q_kin;
+  const Eigen::Matrix<double, kKin, kCal> Pkc = Phi * P->topRightCorner<kKin, kCal>();
+  P->topLeftCorner<kKin, kKin>() = 0.5 * (Pkk + Pkk.transpose());
+  P->topRightCorner<kKin, kCal>() = Pkc;
+  P->bottomLeftCorner<kCal, kKin>() = Pkc.transpose();
+}
+
+GravityErrorStep CalcGravityErrorStep(const NavFilterConfig& config, double speed_mps, double h_s) {
+  GravityErrorStep g;
+  const double sigma = config.gravity_error_sigma_mps2;
+  if (!(sigma > 0.0)) return g;
+  const double a = std::abs(speed_mps) * h_s / config.gravity_error_length_m;
+  g.phi = std::exp(-a);
+  g.q = sigma * sigma * -std::expm1(-2.0 * a);
+  return g;
+}
+
 std::string CalcRangeToMap(const TerrainSource& map, const Eigen::Vector3d& p,
                            const Eigen::Vector3d& d, double baseline_e_m, double baseline_n_m,
                            double* range_m, Eigen::Vector3d* normal_M, double* roughness_m) {

@@ -1,6 +1,6 @@
 #pragma once
 // The measurement models both estimators share (nav/ekf.h, nav/smoother.h),
-// on the 17-component state of nav/nav_filter.h: each linearises one
+// on the 20-component state of nav/nav_filter.h: each linearises one
 // measurement at a state, giving the innovation y = z - h(x), its Jacobian H
 // and its noise covariance R (the models themselves: nav/nav_filter.h).
 
@@ -14,10 +14,36 @@
 
 namespace trnsim::navmodel {
 
-inline constexpr int kN = 17;
-enum Index : int { kP = 0, kV = 3, kBa = 6, kBalt = 9, kSalt = 10, kBvel = 11, kSvel = 14 };
+inline constexpr int kN = 20;
+enum Index : int {
+  kP = 0,
+  kV = 3,
+  kBa = 6,
+  kDg = 9,
+  kBalt = 12,
+  kSalt = 13,
+  kBvel = 14,
+  kSvel = 17
+};
+
+/// The Gauss-Markov gravity error over a step of h seconds at the speed
+/// |v_M|: its transition exp(-|v_M| h / L) and the variance per axis that the
+/// step adds, sigma^2 (1 - exp(-2 |v_M| h / L)) (nav/nav_filter.h).
+struct GravityErrorStep {
+  double phi = 1.0;
+  double q = 0.0;
+};
+GravityErrorStep CalcGravityErrorStep(const NavFilterConfig& config, double speed_mps, double h_s);
 using StateVector = Eigen::Matrix<double, kN, 1>;
 using StateMatrix = Eigen::Matrix<double, kN, kN>;
+/// The states the motion changes (p, v, b_a, dg: rows 0-11); the sensor
+/// calibration after them keeps its value over a propagation.
+inline constexpr int kKin = 12;
+using KinMatrix = Eigen::Matrix<double, kKin, kKin>;
+
+/// P <- F P F' + Q for F = [Phi 0; 0 I] and Q = [Q_kin 0; 0 0], by blocks
+/// (a fifth of the full products' work).
+void PropagateCovariance(const KinMatrix& Phi, const KinMatrix& Q_kin, StateMatrix* P);
 
 /// A linearised measurement; `why` is non-empty when there is none (the
 /// record's reason), in which case the rest is unset.

@@ -23,12 +23,14 @@ namespace trnsim {
 namespace {
 
 namespace nm = navmodel;
-constexpr int kK = 9;  // a keyframe: p, v, b_a (state rows 0-8)
-constexpr int kC = 8;  // the calibration: b_alt, s_alt, b_vel, s_vel (state rows 9-16)
+constexpr int kK = 12;  // a keyframe: p, v, b_a, dg (state rows 0-11)
+constexpr int kC = 8;   // the calibration: b_alt, s_alt, b_vel, s_vel (state rows 12-19)
+static_assert(nm::kBalt == kK && nm::kKin == kK && nm::kN == kK + kC,
+              "the state is a keyframe, then the calibration");
 constexpr double kMaxChunk_s = 1.0;
-using Vec9 = Eigen::Matrix<double, kK, 1>;
-using Mat9 = Eigen::Matrix<double, kK, kK>;
-using Vec8 = Eigen::Matrix<double, kC, 1>;
+using VecK = Eigen::Matrix<double, kK, 1>;
+using MatK = Eigen::Matrix<double, kK, kK>;
+using VecC = Eigen::Matrix<double, kC, 1>;
 using RowMajorX = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 // An interval of constant specific force: one IMU sample (or the part of it
@@ -96,19 +98,22 @@ std::vector<Chunk> Preintegrate(const std::vector<Span>& spans, double t_from, d
   return chunks;
 }
 
-// Position, velocity and accelerometer bias carried over chunks with the
-// onboard gravity, by Heun's rule; the transition matrix and the process
-// noise of the carried interval.
+// Position, velocity, accelerometer bias and gravity error carried over
+// chunks with the onboard gravity, by Heun's rule; the transition matrix and
+// the process noise of the carried interval. The gravity error is held over a
+// chunk and decays at its end (nav/nav_filter.h).
 class Kinematics {
  public:
-  Kinematics(const GravityModel& gravity, double bias_walk)
-      : gravity_(gravity), q_ba_(bias_walk * bias_walk) {}
+  Kinematics(const GravityModel& gravity, const NavFilterConfig& config)
+      : gravity_(gravity),
+        config_(config),
+        q_ba_(config.accel_bias_walk_mps2_rts * config.accel_bias_walk_mps2_rts) {}
 
-  Vec9 Carry(const Vec9& x0, const std::vector<Chunk>& chunks, Mat9* Phi = nullptr,
-             Mat9* Q = nullptr) const {
+  VecK Carry(const VecK& x0, const std::vector<Chunk>& chunks, MatK* Phi = nullptr,
+             MatK* Q = nullptr) const {
     static const Eigen::Vector3d w = MoonAngularVelocity();
     static const Eigen::Matrix3d W = Skew(w);
-    Vec9 x = x0;
+    VecK x = x0;
     if (Phi) Phi->setIdentity();
     if (Q) Q->setZero();
     auto accel = [&](const Eigen::Vector3d& p, const Eigen::Vector3d& v) -> Eigen::Vector3d {
@@ -117,12 +122,16 @@ class Kinematics {
     for (const Chunk& c : chunks) {
       const double T = c.T;
       const Eigen::Vector3d p = x.segment<3>(0), v = x.segment<3>(3), ba = x.segment<3>(6);
-      const Eigen::Vector3d dvf = c.dv + c.Jv * ba, dpf = c.dp + c.Jp * ba;
+      const Eigen::Vector3d dg = x.segment<3>(9);
+      const Eigen::Vector3d dvf = c.dv + c.Jv * ba + dg * T,
+                            dpf = c.dp + c.Jp * ba + dg * (0.5 * T * T);
       const Eigen::Vector3d a0 = accel(p, v);
       const Eigen::Vector3d ps = p + v * T + 0.5 * a0 * T * T + dpf, vs = v + a0 * T + dvf;
       const Eigen::Vector3d a1 = accel(ps, vs);
+      const nm::GravityErrorStep ge = nm::CalcGravityErrorStep(config_, v.norm(), T);
       x.segment<3>(0) = p + v * T + T * T / 6.0 * (2.0 * a0 + a1) + dpf;
       x.segment<3>(3) = v + 0.5 * T * (a0 + a1) + dvf;
+      x.segment<3>(9) = dg * ge.phi;
       if (Phi || Q) {
         const double r = p.norm();
         const Eigen::Vector3d u = p / r;
@@ -133,17 +142,21 @@ class Kinematics {
         F.block<3, 3>(3, 0) = G - W * W;
         F.block<3, 3>(3, 3) = -2.0 * W;
         const Eigen::Matrix<double, 6, 6> Fh = F * T;
-        Mat9 P = Mat9::Identity();
+        MatK P = MatK::Identity();
         P.topLeftCorner<6, 6>() += Fh + 0.5 * Fh * Fh;
         P.block<3, 3>(0, 6) = c.Jp;
         P.block<3, 3>(3, 6) = c.Jv;
-        Mat9 Qc = Mat9::Zero();
+        P.block<3, 3>(0, 9) = Eigen::Matrix3d::Identity() * (0.5 * T * T);
+        P.block<3, 3>(3, 9) = Eigen::Matrix3d::Identity() * T;
+        P.block<3, 3>(9, 9) = Eigen::Matrix3d::Identity() * ge.phi;
+        MatK Qc = MatK::Zero();
         const Eigen::Matrix3d qbar = T > 0.0 ? Eigen::Matrix3d(c.q_int / T) : c.q_int;
         Qc.block<3, 3>(0, 0) = qbar * (T * T * T / 3.0);
         Qc.block<3, 3>(0, 3) = qbar * (T * T / 2.0);
         Qc.block<3, 3>(3, 0) = qbar * (T * T / 2.0);
         Qc.block<3, 3>(3, 3) = qbar * T;
         Qc.block<3, 3>(6, 6) = Eigen::Matrix3d::Identity() * (q_ba_ * T);
+        Qc.block<3, 3>(9, 9) = Eigen::Matrix3d::Identity() * ge.q;
         if (Phi) *Phi = P * *Phi;
         if (Q) *Q = P * *Q * P.transpose() + Qc;
       }
@@ -153,6 +166,7 @@ class Kinematics {
 
  private:
   const GravityModel& gravity_;
+  const NavFilterConfig& config_;
   double q_ba_;
 };
 
@@ -177,10 +191,10 @@ Eigen::Matrix<double, N, N> Whitening(const Eigen::Matrix<double, N, N>& cov) {
 // from its time to the next keyframe's.
 struct Keyframe {
   double t = 0.0;
-  Vec9 nominal = Vec9::Zero();
+  VecK nominal = VecK::Zero();
   double delta[kK] = {0};
   std::vector<Span> spans;
-  Vec9 x() const { return nominal + Eigen::Map<const Vec9>(delta); }
+  VecK x() const { return nominal + Eigen::Map<const VecK>(delta); }
   void Fold() {
     nominal = x();
     std::fill(std::begin(delta), std::end(delta), 0.0);
@@ -188,9 +202,9 @@ struct Keyframe {
 };
 
 struct Calibration {
-  Vec8 nominal = Vec8::Zero();
+  VecC nominal = VecC::Zero();
   double delta[kC] = {0};
-  Vec8 x() const { return nominal + Eigen::Map<const Vec8>(delta); }
+  VecC x() const { return nominal + Eigen::Map<const VecC>(delta); }
   void Fold() {
     nominal = x();
     std::fill(std::begin(delta), std::end(delta), 0.0);
@@ -203,16 +217,16 @@ class MotionFactor final : public ceres::SizedCostFunction<kK, kK, kK> {
   MotionFactor(const Kinematics& kin, const Keyframe& a, const Keyframe& b,
                std::vector<Chunk> chunks)
       : kin_(kin), a_(a), b_(b), chunks_(std::move(chunks)) {
-    Mat9 Phi, Q;
+    MatK Phi, Q;
     kin_.Carry(a_.x(), chunks_, &Phi, &Q);
     W_ = Whitening<kK>(Q);
   }
   bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
-    const Vec9 xa = a_.nominal + Eigen::Map<const Vec9>(params[0]);
-    const Vec9 xb = b_.nominal + Eigen::Map<const Vec9>(params[1]);
-    Mat9 Phi;
-    const Vec9 f = kin_.Carry(xa, chunks_, jacobians && jacobians[0] ? &Phi : nullptr);
-    Eigen::Map<Vec9>{residuals} = W_ * (xb - f);
+    const VecK xa = a_.nominal + Eigen::Map<const VecK>(params[0]);
+    const VecK xb = b_.nominal + Eigen::Map<const VecK>(params[1]);
+    MatK Phi;
+    const VecK f = kin_.Carry(xa, chunks_, jacobians && jacobians[0] ? &Phi : nullptr);
+    Eigen::Map<VecK>{residuals} = W_ * (xb - f);
     if (jacobians) {
       if (jacobians[0]) {
         Eigen::Map<Eigen::Matrix<double, kK, kK, Eigen::RowMajor>>{jacobians[0]} = -W_ * Phi;
@@ -228,7 +242,7 @@ class MotionFactor final : public ceres::SizedCostFunction<kK, kK, kK> {
   const Keyframe& a_;
   const Keyframe& b_;
   std::vector<Chunk> chunks_;
-  Mat9 W_;
+  MatK W_;
 };
 
 // A measurement linearised at its attachment: W (y0 - H9 (x_k - x_k0) - H8 (c - c0)).
@@ -242,11 +256,11 @@ class MeasurementFactor final : public ceres::CostFunction {
   }
   // The linearisation: innovation y0 at (x_k0, c0), the measurement's H on
   // the state at its time, the partial interval's transition and noise, R.
-  void Set(const Eigen::VectorXd& y0, const Eigen::MatrixXd& H, const Mat9& Phi_t, const Mat9& Q_t,
-           const Eigen::MatrixXd& R, const Vec9& x_k0, const Vec8& c0) {
+  void Set(const Eigen::VectorXd& y0, const Eigen::MatrixXd& H, const MatK& Phi_t, const MatK& Q_t,
+           const Eigen::MatrixXd& R, const VecK& x_k0, const VecC& c0) {
     y0_ = y0;
-    H9_ = H.leftCols<kK>() * Phi_t;
-    H8_ = H.rightCols<kC>();
+    HK_ = H.leftCols<kK>() * Phi_t;
+    HC_ = H.rightCols<kC>();
     const Eigen::MatrixXd Hpv = H.leftCols<kK>();
     Eigen::MatrixXd cov = R + Hpv * Q_t * Hpv.transpose();
     cov = 0.5 * (cov + cov.transpose());
@@ -256,12 +270,12 @@ class MeasurementFactor final : public ceres::CostFunction {
     c0_ = c0;
   }
   bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
-    const Vec9 dk = k_.nominal + Eigen::Map<const Vec9>(params[0]) - x_k0_;
-    const Vec8 dc = cal_.nominal + Eigen::Map<const Vec8>(params[1]) - c0_;
-    Eigen::Map<Eigen::VectorXd>{residuals, dim_} = W_ * (y0_ - H9_ * dk - H8_ * dc);
+    const VecK dk = k_.nominal + Eigen::Map<const VecK>(params[0]) - x_k0_;
+    const VecC dc = cal_.nominal + Eigen::Map<const VecC>(params[1]) - c0_;
+    Eigen::Map<Eigen::VectorXd>{residuals, dim_} = W_ * (y0_ - HK_ * dk - HC_ * dc);
     if (jacobians) {
-      if (jacobians[0]) Eigen::Map<RowMajorX>{jacobians[0], dim_, kK} = -W_ * H9_;
-      if (jacobians[1]) Eigen::Map<RowMajorX>{jacobians[1], dim_, kC} = -W_ * H8_;
+      if (jacobians[0]) Eigen::Map<RowMajorX>{jacobians[0], dim_, kK} = -W_ * HK_;
+      if (jacobians[1]) Eigen::Map<RowMajorX>{jacobians[1], dim_, kC} = -W_ * HC_;
     }
     return true;
   }
@@ -271,9 +285,9 @@ class MeasurementFactor final : public ceres::CostFunction {
   const Calibration& cal_;
   int dim_;
   Eigen::VectorXd y0_;
-  Eigen::MatrixXd H9_, H8_, W_;
-  Vec9 x_k0_;
-  Vec8 c0_;
+  Eigen::MatrixXd HK_, HC_, W_;
+  VecK x_k0_;
+  VecC c0_;
 };
 
 // The marginalised past: A (y - y_lin) + b on y = (keyframe, calibration).
@@ -284,8 +298,8 @@ class PriorFactor final : public ceres::SizedCostFunction<kK + kC, kK, kC> {
       : k_(k), cal_(cal), A_(std::move(A)), b_(std::move(b)), y_lin_(std::move(y_lin)) {}
   bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
     Eigen::Matrix<double, kK + kC, 1> y;
-    y.head<kK>() = k_.nominal + Eigen::Map<const Vec9>(params[0]);
-    y.tail<kC>() = cal_.nominal + Eigen::Map<const Vec8>(params[1]);
+    y.head<kK>() = k_.nominal + Eigen::Map<const VecK>(params[0]);
+    y.tail<kC>() = cal_.nominal + Eigen::Map<const VecC>(params[1]);
     Eigen::Map<Eigen::Matrix<double, kK + kC, 1>>{residuals} = A_ * (y - y_lin_) + b_;
     if (jacobians) {
       if (jacobians[0]) {
@@ -327,6 +341,22 @@ struct Attached {
 
 }  // namespace
 
+// Stops a solve once a successful step changes the cost (half the sum of the
+// squared whitened residuals: chi-square units) by less than 1e-6, or the
+// cost itself is below it: the estimate then moves by about a thousandth of
+// a sigma, and Ceres's relative tolerance alone would iterate on rounding in
+// a window whose measurements agree with it.
+class CostChangeTolerance final : public ceres::IterationCallback {
+ public:
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
+    if (s.iteration > 0 && s.step_is_successful &&
+        (std::abs(s.cost_change) < 1e-6 || s.cost < 1e-6)) {
+      return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+    }
+    return ceres::SOLVER_CONTINUE;
+  }
+};
+
 struct Smoother::Impl {
   NavFilterConfig config;
   const GravityModel& gravity;
@@ -363,17 +393,14 @@ struct Smoother::Impl {
   SmootherStats stats;
 
   Impl(const NavFilterConfig& c, const GravityModel& g, const TerrainSource& m)
-      : config(c),
-        gravity(g),
-        map(m),
-        kin(g, c.accel_bias_walk_mps2_rts),
-        huber(c.smoother.huber_sigma) {
+      : config(c), gravity(g), map(m), kin(g, config), huber(c.smoother.huber_sigma) {
     gates[0] = 0.0;
     for (int k = 1; k <= 3; ++k) gates[k] = CalcChiSquareQuantile(k, config.gate_probability);
     auto prior_sigma = [this](int i, int n, double sigma) {
       P.block(i, i, n, n) = Eigen::MatrixXd::Identity(n, n) * (sigma * sigma);
     };
     prior_sigma(nm::kBa, 3, config.accel_bias_sigma_mps2);
+    prior_sigma(nm::kDg, 3, config.gravity_error_sigma_mps2);
     prior_sigma(nm::kBalt, 1, config.altimeter_bias_sigma_m);
     prior_sigma(nm::kSalt, 1, config.altimeter_scale_sigma);
     prior_sigma(nm::kBvel, 3, config.velocimeter_bias_sigma_mps);
@@ -427,14 +454,10 @@ struct Smoother::Impl {
     s.dt = t - head_t;
     newest().spans.push_back(s);
     const std::vector<Chunk> chunks = Preintegrate({s}, s.t0, t, config.gravity_noise_mps2);
-    Mat9 Phi, Q;
-    const Vec9 xn = kin.Carry(x.head<kK>(), chunks, &Phi, &Q);
+    MatK Phi, Q;
+    const VecK xn = kin.Carry(x.head<kK>(), chunks, &Phi, &Q);
     x.head<kK>() = xn;
-    nm::StateMatrix F = nm::StateMatrix::Identity();
-    F.topLeftCorner<kK, kK>() = Phi;
-    nm::StateMatrix Pn = F * P * F.transpose();
-    Pn.topLeftCorner<kK, kK>() += Q;
-    P = 0.5 * (Pn + Pn.transpose());
+    nm::PropagateCovariance(Phi, Q, &P);
     head_t = t;
   }
 
@@ -513,8 +536,8 @@ struct Smoother::Impl {
   // keyframe or two neighbours, and the calibration: the information is block
   // tridiagonal in the keyframes with the calibration's column beside, so the
   // other keyframes are eliminated block by block towards `index` (Schur
-  // complements of 9 x 9 pivots; a dense Cholesky of the whole window took a
-  // third of a solve's time) and the remaining 17 x 17 block is inverted.
+  // complements of 12 x 12 pivots; a dense Cholesky of the whole window took a
+  // third of a solve's time) and the remaining 20 x 20 block is inverted.
   bool MarginalCovariance(size_t index, nm::StateMatrix* out) {
     ceres::Problem::EvaluateOptions eo;
     for (auto& k : window) eo.parameter_blocks.push_back(k->delta);
@@ -525,12 +548,12 @@ struct Smoother::Impl {
     if (!problem->Evaluate(eo, nullptr, nullptr, nullptr, &crs)) return false;
     const int nk = static_cast<int>(window.size());
     if (crs.num_cols != nk * kK + kC || static_cast<int>(index) >= nk) return false;
-    using Mat98 = Eigen::Matrix<double, kK, kC>;
-    using Mat8 = Eigen::Matrix<double, kC, kC>;
+    using MatK8 = Eigen::Matrix<double, kK, kC>;
+    using MatC = Eigen::Matrix<double, kC, kC>;
     // D[i] = H(i, i), O[i] = H(i, i + 1), C[i] = H(i, cal), Hcc = H(cal, cal).
-    std::vector<Mat9> D(nk, Mat9::Zero()), O(nk, Mat9::Zero());
-    std::vector<Mat98> C(nk, Mat98::Zero());
-    Mat8 Hcc = Mat8::Zero();
+    std::vector<MatK> D(nk, MatK::Zero()), O(nk, MatK::Zero());
+    std::vector<MatK8> C(nk, MatK8::Zero());
+    MatC Hcc = MatC::Zero();
     const int ic = nk * kK;
     for (int row = 0; row < crs.num_rows; ++row) {
       for (int a = crs.rows[row]; a < crs.rows[row + 1]; ++a) {
@@ -553,14 +576,14 @@ struct Smoother::Impl {
       }
     }
     // Mirror the diagonal blocks' upper triangles (ca <= cb above).
-    for (Mat9& d : D) d = Mat9(d.selfadjointView<Eigen::Upper>());
-    Hcc = Mat8(Hcc.selfadjointView<Eigen::Upper>());
+    for (MatK& d : D) d = MatK(d.selfadjointView<Eigen::Upper>());
+    Hcc = MatC(Hcc.selfadjointView<Eigen::Upper>());
     // Jacobi scaling: H <- S H S with S = diag(H)^-1/2.
-    std::vector<Vec9> sk(nk);
+    std::vector<VecK> sk(nk);
     for (int i = 0; i < nk; ++i) {
       sk[i] = D[i].diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
     }
-    const Vec8 sc = Hcc.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
+    const VecC sc = Hcc.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
     for (int i = 0; i < nk; ++i) {
       D[i] = sk[i].asDiagonal() * D[i] * sk[i].asDiagonal();
       C[i] = sk[i].asDiagonal() * C[i] * sc.asDiagonal();
@@ -570,11 +593,11 @@ struct Smoother::Impl {
     // Eliminates keyframe i onto its neighbour j (j = i + 1 forwards with
     // H(i, j) = O[i], j = i - 1 backwards with H(i, j) = O[j]') and the
     // calibration.
-    auto eliminate = [&](int i, int j, const Mat9& Hij) {
-      const Eigen::LLT<Mat9> llt(D[i]);
+    auto eliminate = [&](int i, int j, const MatK& Hij) {
+      const Eigen::LLT<MatK> llt(D[i]);
       if (llt.info() != Eigen::Success) return false;
-      const Mat9 X = llt.solve(Hij);    // D_i^-1 H(i, j)
-      const Mat98 Y = llt.solve(C[i]);  // D_i^-1 H(i, cal)
+      const MatK X = llt.solve(Hij);    // D_i^-1 H(i, j)
+      const MatK8 Y = llt.solve(C[i]);  // D_i^-1 H(i, cal)
       D[j] -= Hij.transpose() * X;
       C[j] -= X.transpose() * C[i];
       Hcc -= C[i].transpose() * Y;
@@ -611,15 +634,20 @@ struct Smoother::Impl {
     o.num_threads = 1;
     o.logging_type = ceres::SILENT;
     o.minimizer_progress_to_stdout = false;
-    o.function_tolerance = 1e-8;
+    // Relative: a change of a millionth of the window's chi-square is far
+    // below its statistical meaning (and CostChangeTolerance, absolute).
+    o.function_tolerance = 1e-6;
     o.gradient_tolerance = 1e-14;
     o.parameter_tolerance = 1e-12;
     // Nearly linear: start as Gauss-Newton, not with a small trust region.
     o.initial_trust_region_radius = 1e12;
     o.max_trust_region_radius = 1e16;
+    CostChangeTolerance tolerance;
+    o.callbacks.push_back(&tolerance);
     ceres::Solver::Summary summary;
     for (int pass = 0; pass < 2; ++pass) {
       ceres::Solve(o, problem.get(), &summary);
+      stats.iterations += summary.num_successful_steps + summary.num_unsuccessful_steps;
       FoldAll();
       if (pass == 1 || !Relinearize()) break;
     }
@@ -646,10 +674,10 @@ struct Smoother::Impl {
         const Keyframe& k = *window[i];
         const std::vector<Chunk> chunks =
             Preintegrate(k.spans, k.t, a.t, config.gravity_noise_mps2);
-        Vec9 xt = kin.Carry(k.x(), chunks);
+        VecK xt = kin.Carry(k.x(), chunks);
         const double moved = (xt.head<3>() - a.alt.p_lin).norm();
         if (moved <= 0.25 * std::max(a.alt.baseline_m, map.resolution_m())) continue;
-        Mat9 Phi, Q;
+        MatK Phi, Q;
         xt = kin.Carry(k.x(), chunks, &Phi, &Q);
         nm::StateVector xs;
         xs << xt, cal.x();
@@ -724,22 +752,20 @@ struct Smoother::Impl {
   }
 
   // The state at t (< head_t) from the keyframe before it, and its covariance.
-  bool PredictPast(double t, size_t* index, nm::StateVector* xs, nm::StateMatrix* Ps, Mat9* Phi,
-                   Mat9* Q) {
+  bool PredictPast(double t, size_t* index, nm::StateVector* xs, nm::StateMatrix* Ps, MatK* Phi,
+                   MatK* Q) {
     size_t i = window.size();
     while (i > 0 && window[i - 1]->t > t) --i;
     if (i == 0) return false;
     *index = i - 1;
     const Keyframe& k = *window[*index];
     const std::vector<Chunk> chunks = Preintegrate(k.spans, k.t, t, config.gravity_noise_mps2);
-    const Vec9 xt = kin.Carry(k.x(), chunks, Phi, Q);
+    const VecK xt = kin.Carry(k.x(), chunks, Phi, Q);
     *xs << xt, cal.x();
     nm::StateMatrix Pk;
     if (!MarginalCovariance(*index, &Pk)) return false;
-    nm::StateMatrix F = nm::StateMatrix::Identity();
-    F.topLeftCorner<kK, kK>() = *Phi;
-    *Ps = F * Pk * F.transpose();
-    Ps->topLeftCorner<kK, kK>() += *Q;
+    *Ps = Pk;
+    nm::PropagateCovariance(*Phi, *Q, Ps);
     return true;
   }
 
@@ -762,7 +788,7 @@ struct Smoother::Impl {
   template <int M>
   void Fuse(const char* type, const MeasurementHeader& h, const nm::Linearization<M>& lin,
             const nm::StateVector& xs, const nm::StateMatrix& Ps, bool at_head, size_t index,
-            const Mat9& Phi_t, const Mat9& Q_t, const AltimeterInputs* alt,
+            const MatK& Phi_t, const MatK& Q_t, const AltimeterInputs* alt,
             const std::function<nm::Linearization<M>(const nm::StateVector&)>& relin) {
     NavUpdateRecord r;
     r.t_s = h.t.seconds();
@@ -795,7 +821,7 @@ struct Smoother::Impl {
       a.factor = std::make_unique<MeasurementFactor>(k, cal, M);
       nm::Linearization<M> at_k = lin;
       nm::StateVector xs_k = xs;
-      Mat9 Phi = Phi_t, Q = Q_t;
+      MatK Phi = Phi_t, Q = Q_t;
       if (at_head) {
         // Linearise again at the keyframe's prediction (the head carries the
         // updates since the keyframe, which the factor must not count twice).
@@ -826,8 +852,8 @@ struct Smoother::Impl {
     size_t index = 0;
     nm::StateVector xs;
     nm::StateMatrix Ps;
-    Mat9 Phi = Mat9::Identity();
-    Mat9 Q = Mat9::Zero();
+    MatK Phi = MatK::Identity();
+    MatK Q = MatK::Zero();
   };
   Place Locate(double t) {
     Place pl;
@@ -963,13 +989,10 @@ NavEstimate Smoother::CalcEstimate(double t_s) {
       Span held = s.HeldSpan(t_s);
       held.t0 = s.head_t;
       held.dt = t_s - s.head_t;
-      Mat9 Phi, Q;
+      MatK Phi, Q;
       x.head<kK>() = s.kin.Carry(
           x.head<kK>(), Preintegrate({held}, held.t0, t_s, s.config.gravity_noise_mps2), &Phi, &Q);
-      nm::StateMatrix F = nm::StateMatrix::Identity();
-      F.topLeftCorner<kK, kK>() = Phi;
-      P = F * P * F.transpose();
-      P.topLeftCorner<kK, kK>() += Q;
+      nm::PropagateCovariance(Phi, Q, &P);
     } else {
       s.CoastTo(t_s);
       x = s.x;

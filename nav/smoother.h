@@ -6,11 +6,12 @@
 //
 // Variables: one keyframe every 1 / smoother.keyframe_rate_hz seconds while
 // the IMU runs (every coast_keyframe_period_s in the coasts), each holding
-// position, velocity and accelerometer bias (9); one block for the window's
-// altimeter bias and scale and velocimeter bias and scale (8), constant over
-// the window (the velocimeter bias walk, an EKF option, is not modelled).
-// Each block is an offset from a nominal value folded in after every solve,
-// so that Ceres works in metres, not in Moon-centred coordinates.
+// position, velocity, accelerometer bias and the Gauss-Markov gravity error
+// (12); one block for the window's altimeter bias and scale and velocimeter
+// bias and scale (8), constant over the window (the velocimeter bias walk,
+// an EKF option, is not modelled). Each block is an offset from a nominal
+// value folded in after every solve, so that Ceres works in metres, not in
+// Moon-centred coordinates.
 //
 // Factors:
 //   motion      between consecutive keyframes, from the IMU preintegrated
@@ -21,9 +22,11 @@
 //               onboard model), Coriolis and centrifugal terms enter by
 //               Heun's rule in chunks of at most 1 s: a0 at the start, a1 at
 //               the predicted end; v1 = v0 + T (a0 + a1) / 2 + dv,
-//               p1 = p0 + v0 T + T^2 (2 a0 + a1) / 6 + dp. Weighted by the
-//               process noise of the interval (the EKF's densities), and the
-//               bias random walk;
+//               p1 = p0 + v0 T + T^2 (2 a0 + a1) / 6 + dp, the gravity error
+//               dg held over each chunk (dv += dg T, dp += dg T^2 / 2) and
+//               decaying at its end. Weighted by the process noise of the
+//               interval (the EKF's densities), the bias random walk and the
+//               gravity error's Gauss-Markov noise;
 //   altimeter,  attached to the keyframe before the measurement, through the
 //   velocimeter, interval's preintegration up to the measurement time
 //   trn         (linearised: the partial interval is at most one keyframe
@@ -42,14 +45,14 @@
 // on each IMU sample and takes each accepted measurement as a Kalman update,
 // so that gating (Mahalanobis, gate_probability, with the reason logged), the
 // estimate guidance flies on and the update records see every measurement at
-// once. Each new keyframe then solves the window (Levenberg-Marquardt, dense
-// normal Cholesky, at most max_iterations) and the head restarts from the
-// solved newest keyframe, its covariance the marginal of the window's
-// information J' J (Jacobi-scaled, Cholesky) on the newest keyframe and the
-// calibration block: ceres::Covariance orders the blocks by address, which
-// would change the last bits from run to run. A keyframe with no measurement
-// since the last solve needs no solve: the newest state and its covariance
-// are propagated (the window stays at its optimum).
+// once. Each new keyframe then solves the window (Levenberg-Marquardt, sparse
+// normal Cholesky, at most max_iterations; it stops once a step changes the
+// cost by less than 1e-6 of itself, or by less than 1e-6 in chi-square units) and the head restarts
+// from the solved newest keyframe, its covariance the marginal of the window's information J' J
+// (Jacobi-scaled, Cholesky) on the newest keyframe and the calibration block: ceres::Covariance
+// orders the blocks by address, which would change the last bits from run to run. A keyframe with
+// no measurement since the last solve needs no solve: the newest state and its covariance are
+// propagated (the window stays at its optimum).
 //
 // Measurements time-stamped before the newest keyframe (late TRN fixes)
 // attach to the keyframe before their time if it is still in the window.
@@ -71,6 +74,7 @@ struct SmootherStats {
   long keyframes = 0;
   long solves = 0;
   long marginalized = 0;
+  long iterations = 0;             ///< Levenberg-Marquardt iterations over every solve
   double solve_seconds = 0.0;      ///< Ceres solves and covariance, total
   double max_solve_seconds = 0.0;  ///< the longest one
   int window = 0;                  ///< keyframes in the window now

@@ -219,12 +219,15 @@ nlohmann::json NavFilterJson(const NavFilter& filter, NavEstimator estimator, co
   if (const auto* w = dynamic_cast<const TrnResetFilter*>(inner)) inner = &w->inner();
   if (const auto* sm = dynamic_cast<const Smoother*>(inner)) {
     const SmootherStats& st = sm->stats();
-    nav["smoother"] = {{"keyframes", st.keyframes},
-                       {"solves", st.solves},
-                       {"marginalized", st.marginalized},
-                       {"solve_ms_mean", st.solves > 0 ? Num(1e3 * st.solve_seconds / st.solves)
-                                                       : nlohmann::json(nullptr)},
-                       {"solve_ms_max", Num(1e3 * st.max_solve_seconds)}};
+    nav["smoother"] = {
+        {"keyframes", st.keyframes},
+        {"solves", st.solves},
+        {"marginalized", st.marginalized},
+        {"iterations_per_solve", st.solves > 0 ? Num(static_cast<double>(st.iterations) / st.solves)
+                                               : nlohmann::json(nullptr)},
+        {"solve_ms_mean",
+         st.solves > 0 ? Num(1e3 * st.solve_seconds / st.solves) : nlohmann::json(nullptr)},
+        {"solve_ms_max", Num(1e3 * st.max_solve_seconds)}};
     spdlog::info("smoother: {} keyframes, {} solves ({:.2f} ms mean, {:.2f} ms max)", st.keyframes,
                  st.solves, st.solves > 0 ? 1e3 * st.solve_seconds / st.solves : 0.0,
                  1e3 * st.max_solve_seconds);

@@ -22,6 +22,7 @@
 #include "env/moon.h"
 #include "env/terrain.h"
 #include "nav/ekf.h"
+#include "nav/nav_models.h"
 #include "tests/nav/fly_util.h"
 #include "tests/sensors/stats_util.h"
 
@@ -59,6 +60,28 @@ TEST(NavEkf, KeplerArcConvergesWithinCovariance) {
   EXPECT_LT(sigma.head<3>().maxCoeff(), 30.0);
   for (int k = 0; k < 6; ++k) EXPECT_LT(std::abs(o.error[k]), 4.0 * sigma[k]) << k;
   ExpectConsistent(sc, 20);
+}
+
+TEST(NavEkf, GravityErrorStateKeepsTheKeplerArcConsistent) {
+  navtest::ExpectGravityErrorStateConsistent(TestConfig(), 20);
+}
+
+// The Gauss-Markov step: stationary at its sigma at any speed, frozen when
+// hovering, off with sigma 0.
+TEST(NavEkf, GravityErrorStepIsStationary) {
+  NavFilterConfig c = TestConfig();
+  c.gravity_error_sigma_mps2 = 3e-4;
+  c.gravity_error_length_m = 4e5;
+  for (double speed : {0.0, 1.0, 1650.0, 1e6}) {
+    const navmodel::GravityErrorStep g = navmodel::CalcGravityErrorStep(c, speed, 0.7);
+    const double var = 9e-8;
+    EXPECT_NEAR(g.phi * g.phi * var + g.q, var, 1e-20) << speed;
+  }
+  EXPECT_EQ(navmodel::CalcGravityErrorStep(c, 0.0, 10.0).phi, 1.0);
+  EXPECT_EQ(navmodel::CalcGravityErrorStep(c, 0.0, 10.0).q, 0.0);
+  EXPECT_NEAR(navmodel::CalcGravityErrorStep(c, 1000.0, 400.0).phi, std::exp(-1.0), 1e-15);
+  c.gravity_error_sigma_mps2 = 0.0;
+  EXPECT_EQ(navmodel::CalcGravityErrorStep(c, 1650.0, 1.0).q, 0.0);
 }
 
 TEST(NavEkf, Deterministic) {

@@ -18,6 +18,7 @@
 #include "env/moon.h"
 #include "env/terrain.h"
 #include "nav/nav_filter.h"
+#include "nav/nav_models.h"
 #include "tests/sensors/stats_util.h"
 
 namespace trnsim::navtest {
@@ -58,12 +59,17 @@ struct Scenario {
   double initial_offset_east_m = 0.0;
   double initial_covariance_scale = 1.0;
   std::pair<double, double> altimeter_dropout{-1.0, -1.0};
+  // A gravity error in the truth that the filter's gravity model lacks: a
+  // first-order Gauss-Markov process per axis (this sigma [m/s^2], the
+  // filter's gravity_error_length_m), held over each IMU interval.
+  double truth_gravity_error_sigma_mps2 = 0.0;
 };
 
 inline NavFilterConfig TestConfig(NavEstimator estimator = NavEstimator::kEkf) {
   NavFilterConfig c;
   c.estimator = estimator;
   c.gravity_noise_mps2 = 1e-7;
+  c.gravity_error_sigma_mps2 = 0.0;  // the truth's gravity is the filter's
   c.map_sigma_m = 0.0;
   c.accel_bias_walk_mps2_rts = 1e-5;
   return c;
@@ -81,7 +87,8 @@ struct Outcome {
 inline Outcome Fly(const Scenario& sc, uint64_t seed, const NavFilterConfig& cfg = TestConfig()) {
   const RngStreams streams(seed, 0);
   Rng rng_init = streams.Stream("init"), rng_imu = streams.Stream("imu"),
-      rng_aid = streams.Stream("aiding"), rng_bias = streams.Stream("bias");
+      rng_aid = streams.Stream("aiding"), rng_bias = streams.Stream("bias"),
+      rng_grav = streams.Stream("gravity");
   ZeroGravity zero;
   const std::unique_ptr<GravityModel> point = MakeGravityModel("point-mass", 0);
   const GravityModel& g = sc.straight_line ? static_cast<const GravityModel&>(zero) : *point;
@@ -127,8 +134,12 @@ inline Outcome Fly(const Scenario& sc, uint64_t seed, const NavFilterConfig& cfg
   const Eigen::Matrix3d R_MB = Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()) * R_ME;
   const Eigen::Vector3d f_M = R_ME * Eigen::Vector3d(0.0, 0.0, sc.straight_line ? 0.0 : 0.0);
   const Eigen::Vector3d w = MoonAngularVelocity();
+  NavFilterConfig truth_gravity = cfg;
+  truth_gravity.gravity_error_sigma_mps2 = sc.truth_gravity_error_sigma_mps2;
+  Eigen::Vector3d dg = Eigen::Vector3d::Zero();
+  for (int k = 0; k < 3; ++k) dg[k] = sc.truth_gravity_error_sigma_mps2 * rng_grav.Normal();
   auto accel = [&](const Eigen::Vector3d& pp, const Eigen::Vector3d& vv) -> Eigen::Vector3d {
-    return g.CalcAcceleration(pp) - 2.0 * w.cross(vv) - w.cross(w.cross(pp)) + f_M;
+    return g.CalcAcceleration(pp) + dg - 2.0 * w.cross(vv) - w.cross(w.cross(pp)) + f_M;
   };
 
   Outcome out;
@@ -142,8 +153,11 @@ inline Outcome Fly(const Scenario& sc, uint64_t seed, const NavFilterConfig& cfg
     const Eigen::Vector3d k2p = v + 0.5 * dt * k1v, k2v = accel(p + 0.5 * dt * k1p, k2p);
     const Eigen::Vector3d k3p = v + 0.5 * dt * k2v, k3v = accel(p + 0.5 * dt * k2p, k3p);
     const Eigen::Vector3d k4p = v + dt * k3v, k4v = accel(p + dt * k3p, k4p);
+    const navmodel::GravityErrorStep ge =
+        navmodel::CalcGravityErrorStep(truth_gravity, v.norm(), dt);
     p += dt / 6.0 * (k1p + 2.0 * k2p + 2.0 * k3p + k4p);
     v += dt / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+    for (int k = 0; k < 3; ++k) dg[k] = ge.phi * dg[k] + std::sqrt(ge.q) * rng_grav.Normal();
     for (int k = 0; k < 3; ++k) {
       ba[k] += cfg.accel_bias_walk_mps2_rts * std::sqrt(dt) * rng_bias.Normal();
     }
@@ -220,14 +234,17 @@ inline Outcome Fly(const Scenario& sc, uint64_t seed, const NavFilterConfig& cfg
   return out;
 }
 
+// The sum of the NEES over `seeds` runs.
+inline double SumNees(const Scenario& sc, int seeds, const NavFilterConfig& cfg) {
+  double sum = 0.0;
+  for (int s = 0; s < seeds; ++s) sum += Fly(sc, 100 + s, cfg).nees;
+  return sum;
+}
+
 // Mean NEES over seeds in the two-sided 99 % chi-square band.
 inline void ExpectConsistent(const Scenario& sc, int seeds,
                              const NavFilterConfig& cfg = TestConfig()) {
-  double sum = 0.0;
-  for (int s = 0; s < seeds; ++s) {
-    const Outcome o = Fly(sc, 100 + s, cfg);
-    sum += o.nees;
-  }
+  const double sum = SumNees(sc, seeds, cfg);
   const double k = 6.0 * seeds;
   const double lo = testing::ChiSquareQuantile(k, -testing::kZ99);
   const double hi = testing::ChiSquareQuantile(k, testing::kZ99);
@@ -332,6 +349,27 @@ inline void ExpectCovarianceGrowsDuringAltimeterDropout(const NavFilterConfig& c
   EXPECT_EQ(invalid, 41);  // 20 s at 2 Hz, both ends included
   const Eigen::Matrix<double, 6, 1> sigma = o.covariance.diagonal().cwiseSqrt();
   for (int k = 0; k < 6; ++k) EXPECT_LT(std::abs(o.error[k]), 4.0 * sigma[k]) << k;
+}
+
+// A Kepler arc under a truth gravity error the filter's model lacks, with
+// the TRN fixes sparse: with the Gauss-Markov gravity error state matching
+// it, the NEES over seeds is in band; without the state the filter is
+// overconfident.
+inline void ExpectGravityErrorStateConsistent(NavFilterConfig cfg, int seeds) {
+  Scenario sc;
+  sc.straight_line = false;
+  sc.duration_s = 600.0;
+  sc.imu_rate_hz = 5.0;
+  sc.trn_period_s = 120.0;
+  sc.trn_sigma_m = 20.0;
+  sc.truth_gravity_error_sigma_mps2 = 2.0e-3;
+  cfg.gravity_error_sigma_mps2 = sc.truth_gravity_error_sigma_mps2;
+  cfg.gravity_error_length_m = 2.0e5;
+  ExpectConsistent(sc, seeds, cfg);
+  NavFilterConfig without = cfg;
+  without.gravity_error_sigma_mps2 = 0.0;
+  const double hi = testing::ChiSquareQuantile(6.0 * seeds, testing::kZ99);
+  EXPECT_GT(SumNees(sc, seeds, without), hi) << "without the state the filter is not overconfident";
 }
 
 }  // namespace trnsim::navtest

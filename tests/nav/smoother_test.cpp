@@ -57,6 +57,10 @@ TEST(NavSmoother, KeplerArcConvergesWithinCovariance) {
   ExpectConsistent(sc, 10, SmootherConfig());
 }
 
+TEST(NavSmoother, GravityErrorStateKeepsTheKeplerArcConsistent) {
+  navtest::ExpectGravityErrorStateConsistent(SmootherConfig(), 10);
+}
+
 // Position fixes and velocities on a straight line without gravity: a
 // linear-Gaussian problem, where the newest state of a fixed-lag smoother is
 // the Kalman filter's.

@@ -47,6 +47,8 @@ TEST_P(ClosedLoop, LsamLandsOnTheFilter) {
     // A solve at every keyframe with a measurement, the window kept at 20.
     EXPECT_GT(nav["smoother"]["solves"].get<long>(), 500);
     EXPECT_GT(nav["smoother"]["marginalized"].get<long>(), 500);
+    EXPECT_GE(nav["smoother"]["iterations_per_solve"].get<double>(), 1.0);
+    EXPECT_LE(nav["smoother"]["iterations_per_solve"].get<double>(), 22.0);  // two passes of 10 + 1
   }
   // The altimeter and velocimeter hold the estimate near the ground.
   EXPECT_LT(nav["touchdown_position_error_m"].get<double>(), 50.0);

@@ -101,14 +101,17 @@ TEST(ClosedLoopTrn, SmootherLandsOnTheFixesWithTheEkfBeside) {
 }
 
 // Run 73 of the smoother's campaign (`trnsim mc-worker`, the command a
-// campaign runs for each run): the estimate reaches the first frame about
-// 530 m off while its covariance claims 100 m. The registration finds the
-// true match 5 sigma from that prior and, under prior_check: report, publishes
-// it (status outside_prior); the filter's gate refuses three such fixes that
-// agree with one another, the filter is reset to them and the run lands
-// (measured 1.4 m; refused by the registration, the run crashed 800 m off).
-TEST(ClosedLoopTrn, AnEstimateOffBeyondItsCovarianceIsResetToTheFixesOutsideThePrior) {
-  const fs::path dir = testing::MakeTempDir("closed_loop_trn_reset");
+// campaign runs for each run). With the gravity error a white noise, its
+// estimate reached the first frame about 530 m off under a claimed 100 m:
+// the registration published the true matches as outside_prior and the
+// filter was reset to them. With the gravity error a state, the estimate
+// arrives within its covariance: every fix is taken at the first frame,
+// none lies outside the prior, no reset, and the run lands within 10 m
+// (measured 1.9 m). The reset and the outside_prior fixes are tested on
+// their own (NavEkf/NavSmoother.AnOverconfidentEstimateIsResetToAgreeingFixes,
+// Registration.FixOutsideThePriorIsKeptAndFlaggedWhenAsked).
+TEST(ClosedLoopTrn, RunOnceOffBeyondItsCovarianceNowTakesEveryFix) {
+  const fs::path dir = testing::MakeTempDir("closed_loop_trn_run73");
   const std::string scenario =
       (testing::SourceDir() / "data/scenarios/closed_loop_lsam_trn_smoother.yaml").string();
   const auto r = testing::RunCli("mc-worker " + scenario + " --run 73 --out " + dir.string());
@@ -117,14 +120,14 @@ TEST(ClosedLoopTrn, AnEstimateOffBeyondItsCovarianceIsResetToTheFixesOutsideTheP
   EXPECT_EQ(s["outcome"], "landed") << s["reason"];
   EXPECT_LT(s["touchdown"]["position_error_m"].get<double>(), 10.0);
   const nlohmann::json& u = s["nav"]["updates"];
-  ASSERT_TRUE(u.contains("reset")) << u.dump();
-  EXPECT_GE(u["reset"]["accepted"].get<long>(), 1);
-  EXPECT_GE(u["trn"]["accepted"].get<long>(), 20);
+  EXPECT_FALSE(u.contains("reset")) << u.dump();
+  EXPECT_GE(u["trn"]["accepted"].get<long>(), 25);
+  EXPECT_EQ(u["trn"]["rejected"].get<long>(), 0);
   std::ifstream csv(dir / "sensors" / "trn.csv");
   std::string row;
   int outside = 0;
   while (std::getline(csv, row)) outside += row.find(",outside_prior,") != std::string::npos;
-  EXPECT_GE(outside, 3);
+  EXPECT_EQ(outside, 0);
 }
 
 }  // namespace
