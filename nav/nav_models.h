@@ -42,7 +42,7 @@ inline constexpr int kKin = 12;
 using KinMatrix = Eigen::Matrix<double, kKin, kKin>;
 
 /// P <- F P F' + Q for F = [Phi 0; 0 I] and Q = [Q_kin 0; 0 0], by blocks
-/// (a fifth of the full products' work).
+/// (under a third of the full products' multiplications).
 void PropagateCovariance(const KinMatrix& Phi, const KinMatrix& Q_kin, StateMatrix* P);
 
 /// A linearised measurement; `why` is non-empty when there is none (the
